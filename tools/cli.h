@@ -1,0 +1,30 @@
+/* Helpers shared by the subcommands: error reporting and argument parsing. */
+#ifndef POISE_TOOLS_CLI_H
+#define POISE_TOOLS_CLI_H
+
+#include "poise/error.h"
+
+/* Prints "poise: error: <message>" on stderr and returns 1 (the exit code). */
+int cli_fail(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+/* Same, with an error record's message. */
+int cli_fail_err(const poise_error *err);
+/* Prints "poise: warning: <message>" on stderr. */
+void cli_warn(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+/* True if s is "-h" or "--help". */
+int cli_is_help(const char *s);
+/* Parses a finite double; 0 on success, else prints an error naming the option. */
+int cli_parse_double(const char *opt, const char *s, double *out);
+/* Parses "x,y,z" (metres); 0 on success, else prints an error naming the option. */
+int cli_parse_vec3(const char *opt, const char *s, double out[3]);
+/* Parses an integer in [lo, hi]. */
+int cli_parse_int(const char *opt, const char *s, long lo, long hi, long *out);
+
+#endif

@@ -1,0 +1,7 @@
+/* Placeholder until the rig-map work lands (being written now). */
+#include "cli.h"
+#include "commands.h"
+int cmd_info(int argc, char **argv) {
+    (void)argc, (void)argv;
+    return cli_fail("info: not built yet");
+}

@@ -1,0 +1,37 @@
+/* poise: the command-line program. Dispatches to one file per subcommand. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+
+const poise_command poise_commands[] = {
+    {"info", cmd_info, "what a BVH clip holds: joints, frames, unit, height, rig map"},
+    {"convert", cmd_convert, "re-export a BVH clip (units, frame range), keeping its rig"},
+    {NULL, NULL, NULL},
+};
+
+static void usage(FILE *out) {
+    fprintf(out, "usage: poise <command> [options]   (poise <command> --help for details)\n\n"
+                 "Poise turns captured motion into expressive motion.\n\ncommands:\n");
+    for (const poise_command *c = poise_commands; c->name; c++)
+        fprintf(out, "  %-10s %s\n", c->name, c->summary);
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    if (cli_is_help(argv[1]) || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("poise 0.1.0\n");
+        return 0;
+    }
+    for (const poise_command *c = poise_commands; c->name; c++)
+        if (!strcmp(c->name, argv[1])) return c->run(argc - 1, argv + 1);
+    return cli_fail("unknown command '%s' (poise --help lists them)", argv[1]);
+}
