@@ -2,7 +2,8 @@
 
 /* Tait-Bryan decomposition of R = R_i(a) R_j(b) R_k(c) for any permutation
  * (i, j, k): with s = +1 for cyclic orders and -1 otherwise,
- *   b = asin(s R[i][k]), a = atan2(-s R[j][k], R[k][k]), c = atan2(-s R[i][j], R[i][i]). */
+ *   b = asin(s R[i][k]) (computed with atan2), a = atan2(-s R[j][k], R[k][k]), c = atan2(-s
+ * R[i][j], R[i][i]). */
 void poise_quat_to_euler(poise_quat q, poise_euler_order order, double angles[3]) {
     int ax[3];
     poise_euler_axes(order, ax);
@@ -13,8 +14,10 @@ void poise_quat_to_euler(poise_quat q, poise_euler_order order, double angles[3]
     double sb = s * M(i, k);
     if (sb > 1.0) sb = 1.0;
     if (sb < -1.0) sb = -1.0;
-    double b = asin(sb), a, c;
-    if (fabs(sb) < 1.0 - 1e-12) {
+    /* atan2 keeps full precision near +-pi/2 where asin does not. */
+    double cb = sqrt(M(i, i) * M(i, i) + M(i, j) * M(i, j));
+    double b = atan2(s * M(i, k), cb), a, c;
+    if (cb > 1e-12) {
         a = atan2(-s * M(j, k), M(k, k));
         c = atan2(-s * M(i, j), M(i, i));
     } else {

@@ -11,27 +11,27 @@
 extern int check_failures;
 extern int check_count;
 
-#define CHECK(cond, ...)                                                                  \
-    do {                                                                                  \
-        check_count++;                                                                    \
-        if (!(cond)) {                                                                    \
-            check_failures++;                                                             \
-            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);     \
-            fprintf(stderr, __VA_ARGS__);                                                 \
-            fputc('\n', stderr);                                                          \
-        }                                                                                 \
+#define CHECK(cond, ...)                                                                           \
+    do {                                                                                           \
+        check_count++;                                                                             \
+        if (!(cond)) {                                                                             \
+            check_failures++;                                                                      \
+            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);               \
+            fprintf(stderr, __VA_ARGS__);                                                          \
+            fputc('\n', stderr);                                                                   \
+        }                                                                                          \
     } while (0)
 
 /* |a - b| <= tol, NaN fails. */
-#define CHECK_NEAR(a, b, tol, what)                                                       \
-    do {                                                                                  \
-        double check_a_ = (a), check_b_ = (b), check_t_ = (tol);                          \
-        check_count++;                                                                    \
-        if (!(fabs(check_a_ - check_b_) <= check_t_)) {                                   \
-            check_failures++;                                                             \
-            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s: %.9g vs %.9g (tol %.3g)\n",   \
-                    __FILE__, __LINE__, what, check_a_, check_b_, check_t_);              \
-        }                                                                                 \
+#define CHECK_NEAR(a, b, tol, what)                                                                \
+    do {                                                                                           \
+        double check_a_ = (a), check_b_ = (b), check_t_ = (tol);                                   \
+        check_count++;                                                                             \
+        if (!(fabs(check_a_ - check_b_) <= check_t_)) {                                            \
+            check_failures++;                                                                      \
+            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s: %.9g vs %.9g (tol %.3g)\n", __FILE__,   \
+                    __LINE__, what, check_a_, check_b_, check_t_);                                 \
+        }                                                                                          \
     } while (0)
 
 /* Prints a measured figure: "note: <text>". */

@@ -75,34 +75,62 @@ typedef enum poise_side { POISE_LEFT = 0, POISE_RIGHT = 1 } poise_side;
 /* DOF indices into a 48-vector: root first, then joints in poise_joint order with
  * their axes in the order X, Y, Z (only the axes the joint has). */
 enum {
-    POISE_DOF_ROOT_TX = 0, POISE_DOF_ROOT_TY, POISE_DOF_ROOT_TZ,
-    POISE_DOF_ROOT_RX, POISE_DOF_ROOT_RY, POISE_DOF_ROOT_RZ,
-    POISE_DOF_ABDOMEN_X, POISE_DOF_ABDOMEN_Y, POISE_DOF_ABDOMEN_Z,
-    POISE_DOF_CHEST_X, POISE_DOF_CHEST_Y, POISE_DOF_CHEST_Z,
-    POISE_DOF_NECK_X, POISE_DOF_NECK_Y, POISE_DOF_NECK_Z,
-    POISE_DOF_HEAD_X, POISE_DOF_HEAD_Y, POISE_DOF_HEAD_Z,
-    POISE_DOF_COLLAR_L_Y, POISE_DOF_COLLAR_L_Z,
-    POISE_DOF_SHOULDER_L_X, POISE_DOF_SHOULDER_L_Y, POISE_DOF_SHOULDER_L_Z,
+    POISE_DOF_ROOT_TX = 0,
+    POISE_DOF_ROOT_TY,
+    POISE_DOF_ROOT_TZ,
+    POISE_DOF_ROOT_RX,
+    POISE_DOF_ROOT_RY,
+    POISE_DOF_ROOT_RZ,
+    POISE_DOF_ABDOMEN_X,
+    POISE_DOF_ABDOMEN_Y,
+    POISE_DOF_ABDOMEN_Z,
+    POISE_DOF_CHEST_X,
+    POISE_DOF_CHEST_Y,
+    POISE_DOF_CHEST_Z,
+    POISE_DOF_NECK_X,
+    POISE_DOF_NECK_Y,
+    POISE_DOF_NECK_Z,
+    POISE_DOF_HEAD_X,
+    POISE_DOF_HEAD_Y,
+    POISE_DOF_HEAD_Z,
+    POISE_DOF_COLLAR_L_Y,
+    POISE_DOF_COLLAR_L_Z,
+    POISE_DOF_SHOULDER_L_X,
+    POISE_DOF_SHOULDER_L_Y,
+    POISE_DOF_SHOULDER_L_Z,
     POISE_DOF_ELBOW_L_X,
-    POISE_DOF_WRIST_L_X, POISE_DOF_WRIST_L_Y, POISE_DOF_WRIST_L_Z,
-    POISE_DOF_COLLAR_R_Y, POISE_DOF_COLLAR_R_Z,
-    POISE_DOF_SHOULDER_R_X, POISE_DOF_SHOULDER_R_Y, POISE_DOF_SHOULDER_R_Z,
+    POISE_DOF_WRIST_L_X,
+    POISE_DOF_WRIST_L_Y,
+    POISE_DOF_WRIST_L_Z,
+    POISE_DOF_COLLAR_R_Y,
+    POISE_DOF_COLLAR_R_Z,
+    POISE_DOF_SHOULDER_R_X,
+    POISE_DOF_SHOULDER_R_Y,
+    POISE_DOF_SHOULDER_R_Z,
     POISE_DOF_ELBOW_R_X,
-    POISE_DOF_WRIST_R_X, POISE_DOF_WRIST_R_Y, POISE_DOF_WRIST_R_Z,
-    POISE_DOF_HIP_L_X, POISE_DOF_HIP_L_Y, POISE_DOF_HIP_L_Z,
+    POISE_DOF_WRIST_R_X,
+    POISE_DOF_WRIST_R_Y,
+    POISE_DOF_WRIST_R_Z,
+    POISE_DOF_HIP_L_X,
+    POISE_DOF_HIP_L_Y,
+    POISE_DOF_HIP_L_Z,
     POISE_DOF_KNEE_L_X,
-    POISE_DOF_ANKLE_L_X, POISE_DOF_ANKLE_L_Z,
-    POISE_DOF_HIP_R_X, POISE_DOF_HIP_R_Y, POISE_DOF_HIP_R_Z,
+    POISE_DOF_ANKLE_L_X,
+    POISE_DOF_ANKLE_L_Z,
+    POISE_DOF_HIP_R_X,
+    POISE_DOF_HIP_R_Y,
+    POISE_DOF_HIP_R_Z,
     POISE_DOF_KNEE_R_X,
-    POISE_DOF_ANKLE_R_X, POISE_DOF_ANKLE_R_Z,
+    POISE_DOF_ANKLE_R_X,
+    POISE_DOF_ANKLE_R_Z,
     POISE_DOF_COUNT /* 48 */
 };
 #define POISE_ANGLE_COUNT (POISE_DOF_COUNT - 6) /* 42 rotational joint DOFs */
 
 /* A pose of the canonical body. angle[i] is DOF (i + 6), radians. */
 typedef struct poise_pose {
-    poise_vec3 root_pos;  /* world position of the pelvis joint, metres */
-    poise_quat root_rot;  /* world orientation of the pelvis, unit quaternion */
+    poise_vec3 root_pos; /* world position of the pelvis joint, metres */
+    poise_quat root_rot; /* world orientation of the pelvis, unit quaternion */
     double angle[POISE_ANGLE_COUNT];
 } poise_pose;
 
@@ -113,22 +141,30 @@ typedef enum poise_segment {
     POISE_SEG_ABDOMEN,
     POISE_SEG_THORAX,
     POISE_SEG_HEAD_NECK,
-    POISE_SEG_UPPER_ARM_L, POISE_SEG_FOREARM_L, POISE_SEG_HAND_L,
-    POISE_SEG_UPPER_ARM_R, POISE_SEG_FOREARM_R, POISE_SEG_HAND_R,
-    POISE_SEG_THIGH_L, POISE_SEG_SHANK_L, POISE_SEG_FOOT_L,
-    POISE_SEG_THIGH_R, POISE_SEG_SHANK_R, POISE_SEG_FOOT_R,
+    POISE_SEG_UPPER_ARM_L,
+    POISE_SEG_FOREARM_L,
+    POISE_SEG_HAND_L,
+    POISE_SEG_UPPER_ARM_R,
+    POISE_SEG_FOREARM_R,
+    POISE_SEG_HAND_R,
+    POISE_SEG_THIGH_L,
+    POISE_SEG_SHANK_L,
+    POISE_SEG_FOOT_L,
+    POISE_SEG_THIGH_R,
+    POISE_SEG_SHANK_R,
+    POISE_SEG_FOOT_R,
     POISE_SEGMENT_COUNT
 } poise_segment;
 
 /* A body: proportions and the quantities derived from them. Plain data; fill with
  * poise_body_init and adjust lengths with poise_body_set_length. */
 typedef struct poise_body {
-    double height;                          /* standing height, metres */
-    double mass;                            /* kg (only ratios matter for the COM) */
-    poise_vec3 offset[POISE_JOINT_COUNT];   /* rest offset of each joint from its parent,
-                                               parent frame; offset[PELVIS] is the rest
-                                               root position (feet on the floor) */
-    poise_vec3 end_offset[POISE_END_COUNT]; /* end sites, in their parent's frame */
+    double height;                             /* standing height, metres */
+    double mass;                               /* kg (only ratios matter for the COM) */
+    poise_vec3 offset[POISE_JOINT_COUNT];      /* rest offset of each joint from its parent,
+                                                  parent frame; offset[PELVIS] is the rest
+                                                  root position (feet on the floor) */
+    poise_vec3 end_offset[POISE_END_COUNT];    /* end sites, in their parent's frame */
     poise_vec3 monitor[2][POISE_MON_PER_FOOT]; /* foot monitor points, ankle frame,
                                                   [side][point]; y is the floor depth */
     /* Mass model, derived by poise_body_update_mass: segment mass fraction (sums to
@@ -141,30 +177,40 @@ typedef struct poise_body {
 /* Bones whose length can be set (child joint or end site measured from its
  * parent). Left and right are separate so a fit may find asymmetry. */
 typedef enum poise_bone {
-    POISE_BONE_LUMBAR = 0,   /* pelvis -> abdomen */
-    POISE_BONE_SPINE,        /* abdomen -> chest */
-    POISE_BONE_THORAX,       /* chest -> neck */
-    POISE_BONE_NECK,         /* neck -> head */
-    POISE_BONE_HEAD,         /* head -> head top */
-    POISE_BONE_CLAVICLE_L, POISE_BONE_UPPER_ARM_L, POISE_BONE_FOREARM_L, POISE_BONE_HAND_L,
-    POISE_BONE_CLAVICLE_R, POISE_BONE_UPPER_ARM_R, POISE_BONE_FOREARM_R, POISE_BONE_HAND_R,
-    POISE_BONE_PELVIS_L,     /* pelvis -> hip_l */
-    POISE_BONE_THIGH_L, POISE_BONE_SHANK_L, POISE_BONE_FOOT_L, /* foot: ankle -> toe */
+    POISE_BONE_LUMBAR = 0, /* pelvis -> abdomen */
+    POISE_BONE_SPINE,      /* abdomen -> chest */
+    POISE_BONE_THORAX,     /* chest -> neck */
+    POISE_BONE_NECK,       /* neck -> head */
+    POISE_BONE_HEAD,       /* head -> head top */
+    POISE_BONE_CLAVICLE_L,
+    POISE_BONE_UPPER_ARM_L,
+    POISE_BONE_FOREARM_L,
+    POISE_BONE_HAND_L,
+    POISE_BONE_CLAVICLE_R,
+    POISE_BONE_UPPER_ARM_R,
+    POISE_BONE_FOREARM_R,
+    POISE_BONE_HAND_R,
+    POISE_BONE_PELVIS_L, /* pelvis -> hip_l */
+    POISE_BONE_THIGH_L,
+    POISE_BONE_SHANK_L,
+    POISE_BONE_FOOT_L, /* foot: ankle -> toe */
     POISE_BONE_PELVIS_R,
-    POISE_BONE_THIGH_R, POISE_BONE_SHANK_R, POISE_BONE_FOOT_R,
+    POISE_BONE_THIGH_R,
+    POISE_BONE_SHANK_R,
+    POISE_BONE_FOOT_R,
     POISE_BONE_COUNT
 } poise_bone;
 
 /* ---- naming ---- */
-const char *poise_joint_name(int joint);      /* "pelvis", "chest", "collar_l", ... */
-int poise_joint_from_name(const char *name);  /* -1 if unknown */
-int poise_joint_parent(int joint);            /* -1 for pelvis */
-const char *poise_end_site_name(int end);     /* "head_top", "hand_l", "toe_l", ... */
+const char *poise_joint_name(int joint);     /* "pelvis", "chest", "collar_l", ... */
+int poise_joint_from_name(const char *name); /* -1 if unknown */
+int poise_joint_parent(int joint);           /* -1 for pelvis */
+const char *poise_end_site_name(int end);    /* "head_top", "hand_l", "toe_l", ... */
 int poise_end_site_parent(int end);
-const char *poise_dof_name(int dof);          /* "root.tx", "chest.x", "collar_r.z" */
-int poise_dof_from_name(const char *name);    /* -1 if unknown */
-int poise_dof_joint(int dof);                 /* joint owning a DOF (root DOFs: pelvis) */
-int poise_dof_axis(int dof);                  /* 0 = X, 1 = Y, 2 = Z */
+const char *poise_dof_name(int dof);       /* "root.tx", "chest.x", "collar_r.z" */
+int poise_dof_from_name(const char *name); /* -1 if unknown */
+int poise_dof_joint(int dof);              /* joint owning a DOF (root DOFs: pelvis) */
+int poise_dof_axis(int dof);               /* 0 = X, 1 = Y, 2 = Z */
 /* First DOF of a joint and how many it has (pelvis: 0 and 6). */
 int poise_joint_first_dof(int joint);
 int poise_joint_dof_count(int joint);
@@ -210,7 +256,7 @@ void poise_pose_set_joint_rotation(poise_pose *pose, int joint, poise_quat q);
 /* ---- forward kinematics ---- */
 typedef struct poise_fk {
     poise_xform joint[POISE_JOINT_COUNT]; /* world frame of each joint */
-    poise_vec3 end[POISE_END_COUNT];       /* world position of end sites */
+    poise_vec3 end[POISE_END_COUNT];      /* world position of end sites */
     poise_vec3 monitor[2][POISE_MON_PER_FOOT];
 } poise_fk;
 
@@ -231,12 +277,13 @@ poise_vec3 poise_body_com(const poise_body *body, const poise_fk *fk);
 void poise_body_com_jacobian(const poise_body *body, const poise_pose *pose, const poise_fk *fk,
                              double *J);
 
-/* Support polygon: the convex hull (counter-clockwise seen from above, i.e. in the
- * (x, z) plane looking down -Y... stored as (x, z) pairs) of the monitor points of
- * the feet in contact. in_contact[side] selects the feet. Returns the number of
- * hull vertices (0 when no foot is in contact). hull must hold 8 points. */
+/* Support polygon: the convex hull of the monitor points of the feet in contact
+ * (in_contact[side]), projected on the floor. Vertices are (x, z) world pairs
+ * stored in poise_vec2 as (.x = x, .y = z), counter-clockwise in that (x, z)
+ * plane. Returns the vertex count (0 when no foot is in contact); hull must hold
+ * 8 points. */
 int poise_support_polygon(const poise_fk *fk, const int in_contact[2], poise_vec2 hull[8]);
-/* Convex hull of n points (x, z), counter-clockwise as above; returns the vertex
+/* Convex hull of n <= 64 points, counter-clockwise as above; returns the vertex
  * count (<= n). Collinear points are dropped. */
 int poise_convex_hull(const poise_vec2 *pts, int n, poise_vec2 *hull);
 /* Signed distance from p to the boundary of a convex polygon: negative inside,

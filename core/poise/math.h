@@ -86,7 +86,9 @@ static inline double poise_v3_dot(poise_vec3 a, poise_vec3 b) {
 static inline poise_vec3 poise_v3_cross(poise_vec3 a, poise_vec3 b) {
     return poise_v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
-static inline double poise_v3_norm(poise_vec3 a) { return sqrt(poise_v3_dot(a, a)); }
+static inline double poise_v3_norm(poise_vec3 a) {
+    return sqrt(poise_v3_dot(a, a));
+}
 static inline double poise_v3_dist(poise_vec3 a, poise_vec3 b) {
     return poise_v3_norm(poise_v3_sub(a, b));
 }
@@ -147,8 +149,11 @@ static inline double poise_quat_dot(poise_quat a, poise_quat b) {
 }
 /* Angle (radians, 0..pi) of the rotation taking a to b. */
 static inline double poise_quat_angle_between(poise_quat a, poise_quat b) {
-    double d = fabs(poise_quat_dot(a, b));
-    return 2.0 * acos(d > 1.0 ? 1.0 : d);
+    /* atan2 of the relative rotation's vector part: acos loses half the digits
+     * near identity. */
+    poise_quat r = poise_quat_mul(poise_quat_conj(a), b);
+    double s = sqrt(r.x * r.x + r.y * r.y + r.z * r.z);
+    return 2.0 * atan2(s, fabs(r.w));
 }
 /* Shortest rotation taking unit vector a onto unit vector b. */
 static inline poise_quat poise_quat_from_to(poise_vec3 a, poise_vec3 b) {
@@ -266,9 +271,9 @@ static inline void poise_euler_axes(poise_euler_order order, int axes[3]) {
 static inline poise_quat poise_quat_from_euler(poise_euler_order order, const double angles[3]) {
     int ax[3];
     poise_euler_axes(order, ax);
-    return poise_quat_mul(poise_quat_mul(poise_quat_about(ax[0], angles[0]),
-                                         poise_quat_about(ax[1], angles[1])),
-                          poise_quat_about(ax[2], angles[2]));
+    return poise_quat_mul(
+        poise_quat_mul(poise_quat_about(ax[0], angles[0]), poise_quat_about(ax[1], angles[1])),
+        poise_quat_about(ax[2], angles[2]));
 }
 
 /* Inverse of poise_quat_from_euler: angles (radians, channel order) with the
