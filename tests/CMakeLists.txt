@@ -38,11 +38,13 @@ foreach(script ${POISE_SH_TESTS})
   add_test(NAME cli.${name} COMMAND bash ${script})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli ENVIRONMENT "${POISE_TEST_ENV}" TIMEOUT 600)
 endforeach()
+add_subdirectory(clients) # helper programs for the client tests
 file(GLOB POISE_CLIENT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/clients/*.sh)
 foreach(script ${POISE_CLIENT_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME clients.${name} COMMAND bash ${script})
-  set_tests_properties(clients.${name} PROPERTIES LABELS clients ENVIRONMENT "${POISE_TEST_ENV}" TIMEOUT 900)
+  set_tests_properties(clients.${name} PROPERTIES LABELS clients ENVIRONMENT "${POISE_TEST_ENV}" TIMEOUT 900
+                       SKIP_RETURN_CODE 77)
 endforeach()
 
 if(POISE_FUZZ)
