@@ -215,6 +215,7 @@ int poise_rigmap_height_m(const poise_clip *clip, const poise_rigmap *map, poise
     out->height_m = out->measured_m = out->legs_m = NAN;
     out->top_is_head_top = 0;
     out->frame = -1;
+    out->source = "none";
     int top = map->source[POISE_RIGMAP_END(POISE_END_HEAD)];
     out->top_is_head_top = top >= 0;
     if (top < 0) top = map->source[POISE_HEAD];
@@ -267,10 +268,13 @@ int poise_rigmap_height_m(const poise_clip *clip, const poise_rigmap *map, poise
     /* A measurement is trusted only when the performer stood upright in some frame:
      * the top at least 0.6 statures above the feet by the leg estimate. */
     int upright = isfinite(measured) && (!isfinite(out->legs_m) || measured > 0.6 * out->legs_m);
-    if (upright)
+    if (upright) {
         out->height_m = measured;
-    else if (isfinite(out->legs_m))
+        out->source = out->top_is_head_top ? "head_top" : "head+crown";
+    } else if (isfinite(out->legs_m)) {
         out->height_m = out->legs_m;
+        out->source = "legs";
+    }
     if (!isfinite(out->height_m))
         return poise_error_set(err, "height: the rig map has neither a head with a foot nor "
                                     "a complete leg (hip, knee, ankle)");

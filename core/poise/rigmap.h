@@ -130,6 +130,9 @@ typedef struct poise_rigmap_height {
     int top_is_head_top; /* 1: the measurement reached a head_top end site; 0: it
                             stopped at the head joint (height_m then adds the crown) */
     int frame;           /* frame whose pose gave measured_m (-1: the rest pose) */
+    /* Which rule gave height_m: "head_top" (measured to a head_top end site),
+     * "head+crown" (measured to the head joint, crown added), "legs", or "none". */
+    const char *source;
 } poise_rigmap_height;
 
 /* Standing height of the clip's performer in metres, robust to rest poses that are
