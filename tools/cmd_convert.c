@@ -2,7 +2,6 @@
  * an optional change of length unit and a frame range. */
 #include <errno.h>
 #include <limits.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,8 +17,8 @@ static const char convert_help[] =
     "hierarchy and channel orders, in a form Blender, MotionBuilder, Maya, Unity\n"
     "and three.js all read the same way ('{' on its own line, three OFFSET values,\n"
     "position channels only where a joint's translation really varies). World\n"
-    "positions are preserved; lengths are rescaled when the unit changes (with\n"
-    "extra decimals when the new unit is larger, so no resolution is lost).\n"
+    "positions are preserved; lengths are rescaled when the unit changes. Numbers\n"
+    "are printed with as many digits as it takes to read back the same value.\n"
     "\n"
     "options:\n"
     "  -o, --output OUT.bvh  where to write (required). Written to a temporary\n"
@@ -174,11 +173,6 @@ int cmd_convert(int argc, char **argv) {
 
     poise_bvh_write_options wopt;
     poise_bvh_write_options_default(&wopt);
-    /* Keep the input's resolution when the unit shrinks numbers (cmu -> m divides
-     * by ~17.7): one more digit per factor of ten, so a round trip through another
-     * unit preserves world positions to well under a micrometre. */
-    double shrink = poise_unit_scale_m(clip.unit) / poise_unit_scale_m(in_unit);
-    if (shrink > 1) wopt.precision += (int)ceil(log10(shrink) - 1e-9);
     if (poise_bvh_write(a.out, &clip, &wopt, &err)) {
         cli_fail_err(&err);
         goto done;
