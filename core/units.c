@@ -60,14 +60,14 @@ static int cmp_double(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-/* A top joint with a single child is a placement dummy (Bandai's joint_Root stays
+/* A top joint with a single child joint is a placement dummy (Bandai's joint_Root stays
  * at the origin while the body walks away): it is not part of the body. */
 static int is_placement_dummy(const poise_clip *clip, int j) {
     if (clip->joints[j].parent != -1) return 0;
-    int children = 0;
+    int children = 0, child = -1;
     for (int k = 0; k < clip->njoints; k++)
-        if (clip->joints[k].parent == j) children++;
-    return children == 1;
+        if (clip->joints[k].parent == j) children++, child = k;
+    return children == 1 && !clip->joints[child].is_end_site;
 }
 
 /* Largest side of the bounding box of the body's joints at one frame, file units. */

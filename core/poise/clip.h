@@ -82,7 +82,7 @@ int poise_unit_parse(const char *name, poise_unit *unit, poise_error *err);
  * every joint and End Site. Frames rather than the rest pose because rest poses
  * are often not standing T-poses (Bandai's zero-rotation pose, CMU's offset hips);
  * the largest side so that Z-up files measure the same; a top joint with a single
- * child (a placement dummy such as Bandai's joint_Root, left at the origin while
+ * child joint (a placement dummy such as Bandai's joint_Root, left at the origin while
  * the body walks away) is left out. Multiply by poise_unit_scale_m(clip->unit) for
  * metres. Returns 0 for an empty clip. (Added for unit detection and `poise info`.) */
 double poise_clip_height(const poise_clip *clip);
