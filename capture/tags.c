@@ -203,6 +203,17 @@ int poise_tag_family_size(const char *name) {
     return n;
 }
 
+int poise_tag_family_cells(const char *name, int *total_cells, int *black_cells) {
+    const family_entry *fe = find_family(name);
+    if (!fe) return -1;
+    apriltag_family_t *f = fe->create();
+    if (!f) return -1;
+    *total_cells = f->total_width;
+    *black_cells = f->width_at_border;
+    fe->destroy(f);
+    return 0;
+}
+
 int poise_tag_bitmap(const char *name, int id, poise_image *out, int *black_cells,
                      poise_error *err) {
     memset(out, 0, sizeof *out);

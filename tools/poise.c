@@ -8,6 +8,7 @@
 const poise_command poise_commands[] = {
     {"info", cmd_info, "what a BVH clip holds: joints, frames, unit, height, rig map"},
     {"convert", cmd_convert, "re-export a BVH clip (units, frame range), keeping its rig"},
+    {"board", cmd_board, "print an AprilTag grid (or chessboard) calibration board as PNG"},
     {NULL, NULL, NULL},
 };
 

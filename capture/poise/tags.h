@@ -106,6 +106,11 @@ int poise_tag_bitmap(const char *family, int id, poise_image *out, int *black_ce
 /* Number of codes in a family (587 for tag36h11), or -1 if unknown. */
 int poise_tag_family_size(const char *family);
 
+/* Cells across the rendered bitmap (10 for tag36h11) and across the black square
+ * (8); the white border is (total - black) / 2 cells each side. 0, or -1 if the
+ * family is unknown. */
+int poise_tag_family_cells(const char *family, int *total_cells, int *black_cells);
+
 #ifdef __cplusplus
 }
 #endif
