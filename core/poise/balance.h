@@ -83,7 +83,8 @@ typedef int (*poise_balance_com_fn)(void *user, const double offset[2], poise_ve
 
 typedef struct poise_balance_options {
     double tol;          /* stop when |COM - target| <= tol, metres; default 1e-6 */
-    int max_evals;       /* callback budget; default 24 */
+    int max_evals;       /* callback budget (plus at most one final re-evaluation
+                            at the best point); default 24 */
     double fd_step;      /* finite-difference step, rad; default 1e-4 */
     double max_step;     /* largest Newton step (norm, rad); default 0.25 */
     double lo[2], hi[2]; /* bounds of the offsets, rad; default -0.6 .. 0.6 */
