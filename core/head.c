@@ -1,0 +1,118 @@
+/* Head, analytic (paper section 5.4): look-at with a head/eye weight. See
+ * poise/head.h. */
+#include "poise/head.h"
+
+#include <math.h>
+
+void poise_head_options_default(poise_head_options *opt) {
+    opt->neck_share = 0.4;
+}
+
+static double wrap_pi(double a) {
+    while (a > POISE_PI)
+        a -= 2 * POISE_PI;
+    while (a <= -POISE_PI)
+        a += 2 * POISE_PI;
+    return a;
+}
+
+static double vec_angle(poise_vec3 a, poise_vec3 b) {
+    return atan2(poise_v3_norm(poise_v3_cross(a, b)), poise_v3_dot(a, b));
+}
+
+/* Sets a 3-DOF joint from a local rotation: of the two ZXY solutions the one
+ * least outside the limits, then clamped. Returns how many DOFs were clamped. */
+static int set_joint_clamped(poise_pose *pose, int joint, poise_quat q) {
+    double e[3]; /* z, x, y */
+    poise_quat_to_euler(q, POISE_ORDER_ZXY, e);
+    double alt[3] = {wrap_pi(e[0] + POISE_PI), wrap_pi(POISE_PI - e[1]), wrap_pi(e[2] + POISE_PI)};
+    int dof[3] = {poise_joint_dof(joint, 2), poise_joint_dof(joint, 0), poise_joint_dof(joint, 1)};
+    double lo[3], hi[3], v0 = 0, v1 = 0;
+    for (int i = 0; i < 3; i++) {
+        poise_dof_limits(dof[i], &lo[i], &hi[i]);
+        v0 += e[i] < lo[i] ? lo[i] - e[i] : e[i] > hi[i] ? e[i] - hi[i] : 0;
+        v1 += alt[i] < lo[i] ? lo[i] - alt[i] : alt[i] > hi[i] ? alt[i] - hi[i] : 0;
+    }
+    const double *best = v1 < v0 ? alt : e;
+    int clamped = 0;
+    for (int i = 0; i < 3; i++) {
+        double v = best[i];
+        if (v < lo[i]) v = lo[i], clamped++;
+        if (v > hi[i]) v = hi[i], clamped++;
+        pose->angle[dof[i] - 6] = v;
+    }
+    return clamped;
+}
+
+/* Forward axis turned from f0 toward d by the fraction w of the angle between
+ * them (great circle); about `up` when they are opposite. */
+static poise_vec3 blend_direction(poise_vec3 f0, poise_vec3 d, double w, poise_vec3 up) {
+    poise_vec3 k = poise_v3_cross(f0, d);
+    double s = poise_v3_norm(k), th = atan2(s, poise_v3_dot(f0, d));
+    if (th < 1e-15) return d;
+    k = s > 1e-12 ? poise_v3_scale(k, 1.0 / s) : up;
+    return poise_quat_rotate(poise_quat_axis_angle(k, w * th), f0);
+}
+
+/* World head orientation with forward axis z, kept upright against up0; the
+ * rest orientation O0 turned by the shortest rotation when z is along up0. */
+static poise_quat upright_frame(poise_vec3 z, poise_vec3 up0, poise_quat O0) {
+    poise_vec3 x = poise_v3_cross(up0, z);
+    double n = poise_v3_norm(x);
+    if (n < 1e-9) {
+        poise_vec3 f0 = poise_quat_rotate(O0, poise_v3(0, 0, 1));
+        return poise_quat_mul(poise_quat_from_to(f0, z), O0);
+    }
+    x = poise_v3_scale(x, 1.0 / n);
+    poise_vec3 y = poise_v3_cross(z, x);
+    poise_mat3 R = {{x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z}};
+    return poise_mat3_to_quat(R);
+}
+
+void poise_head_look_at(const poise_body *b, const poise_xform *chest, poise_vec3 point, double w,
+                        const poise_head_options *opt, poise_pose *pose, poise_head_result *res) {
+    double share = opt ? opt->neck_share : 0.4;
+    share = share < 0 ? 0 : share > 1 ? 1 : share;
+    w = w < 0 ? 0 : w > 1 ? 1 : w;
+    poise_head_result r = {0};
+    const poise_vec3 Np = poise_xform_apply(*chest, b->offset[POISE_NECK]);
+    const poise_quat Nw0 = poise_quat_mul(chest->rot, poise_pose_joint_rotation(pose, POISE_NECK));
+    const poise_quat O0 = poise_quat_mul(Nw0, poise_pose_joint_rotation(pose, POISE_HEAD));
+    const poise_vec3 f0 = poise_quat_rotate(O0, poise_v3(0, 0, 1));
+    const poise_vec3 up0 = poise_quat_rotate(O0, poise_v3(0, 1, 0));
+    poise_vec3 Hp = poise_v3_add(Np, poise_quat_rotate(Nw0, b->offset[POISE_HEAD]));
+    poise_vec3 to = poise_v3_sub(point, Hp);
+    if (poise_v3_norm(to) < 1e-9 || w == 0) {
+        if (res) {
+            r.rest_angle = poise_v3_norm(to) < 1e-9 ? 0 : vec_angle(f0, to);
+            r.gaze_error = r.rest_angle;
+            *res = r;
+        }
+        return;
+    }
+    /* Pass 1: the aimed head from the rest head position, shared out to the neck. */
+    poise_vec3 dw = blend_direction(f0, poise_v3_normalize(to), w, up0);
+    poise_quat Ow = upright_frame(dw, up0, O0);
+    poise_quat D = poise_quat_mul(Ow, poise_quat_conj(O0));
+    poise_quat Nw = poise_quat_mul(poise_quat_slerp(poise_quat_identity(), D, share), Nw0);
+    r.clamped +=
+        set_joint_clamped(pose, POISE_NECK, poise_quat_mul(poise_quat_conj(chest->rot), Nw));
+    Nw = poise_quat_mul(chest->rot, poise_pose_joint_rotation(pose, POISE_NECK));
+    /* Pass 2: aim again from where the neck put the head joint; the head takes
+     * the rest exactly. */
+    Hp = poise_v3_add(Np, poise_quat_rotate(Nw, b->offset[POISE_HEAD]));
+    to = poise_v3_sub(point, Hp);
+    if (poise_v3_norm(to) < 1e-9) to = poise_v3_sub(point, poise_v3_madd(Hp, f0, -1e-3));
+    poise_vec3 d = poise_v3_normalize(to);
+    dw = blend_direction(f0, d, w, up0);
+    Ow = upright_frame(dw, up0, O0);
+    r.clamped += set_joint_clamped(pose, POISE_HEAD, poise_quat_mul(poise_quat_conj(Nw), Ow));
+    if (res) {
+        poise_quat O = poise_quat_mul(Nw, poise_pose_joint_rotation(pose, POISE_HEAD));
+        poise_vec3 fa = poise_quat_rotate(O, poise_v3(0, 0, 1));
+        r.rest_angle = vec_angle(f0, d);
+        r.gaze_error = vec_angle(fa, d);
+        r.limit_error = vec_angle(fa, dw);
+        *res = r;
+    }
+}
