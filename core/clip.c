@@ -47,7 +47,7 @@ int poise_clip_copy(poise_clip *dst, const poise_clip *src, poise_error *err) {
             if (!c.joints[j].name) goto oom;
         }
     }
-    if (nvalues > 0) {
+    if (nvalues > 0 && src->motion) {
         c.motion = malloc(nvalues * sizeof *c.motion);
         if (!c.motion) goto oom;
         memcpy(c.motion, src->motion, nvalues * sizeof *c.motion);
@@ -135,8 +135,8 @@ void poise_clip_set_unit(poise_clip *clip, poise_unit unit) {
             }
         }
     }
+    if (unit != clip->unit) clip->unit_detected = 0; /* the caller chose this unit */
     clip->unit = unit;
-    clip->unit_detected = 0;
 }
 
 void poise_clip_warn(poise_clip *clip, const char *fmt, ...) {

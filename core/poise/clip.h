@@ -116,7 +116,8 @@ void poise_clip_world(const poise_clip *clip, int frame, poise_xform *out);
 int poise_clip_trim(poise_clip *clip, int first, int last, poise_error *err);
 
 /* Rescales every length in the clip to another unit (offsets and position
- * channels); world positions in metres are unchanged. Sets unit_detected = 0. */
+ * channels); world positions in metres are unchanged. Clears unit_detected when
+ * the unit changes (the caller chose it); a no-op for the clip's own unit. */
 void poise_clip_set_unit(poise_clip *clip, poise_unit unit);
 
 /* Appends a warning to clip->warnings (printf-style). */

@@ -3,7 +3,7 @@
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DPOISE_FUZZ=ON
 #   cmake --build build-fuzz --target fuzz_bvh fuzz_bvh_seeds
 #   build-fuzz/tests/fuzz/fuzz_bvh -max_total_time=300 -jobs=1 \
-#       build-fuzz/tests/fuzz/corpus build-fuzz/tests/fuzz/seeds
+#       -dict=tests/fuzz/bvh.dict build-fuzz/tests/fuzz/corpus build-fuzz/tests/fuzz/seeds
 # Seeds: every BVH under POISE_SHARED_DATA cut to its hierarchy and a few frames,
 # plus the malformed corpus. A crash the fuzzer finds becomes a regression file
 # tests/bvh-malformed/fuzz-*.bvh listed in its MANIFEST.

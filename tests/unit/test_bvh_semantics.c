@@ -411,7 +411,8 @@ static void test_units(void) {
             poise_clip_set_unit(&c, POISE_UNIT_MM);
             poise_clip_world(&c, 0, w1);
             CHECK_NEAR(w1[1].pos.y, w0[1].pos.y, 1e-12, "set_unit keeps metres");
-            CHECK(c.unit_detected == 0, "set_unit clears unit_detected");
+            CHECK(c.unit_detected == (unit == POISE_UNIT_MM),
+                  "set_unit clears unit_detected only when the unit changes");
             poise_clip_free(&c);
         }
     }
