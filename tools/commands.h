@@ -18,5 +18,6 @@ extern const poise_command poise_commands[];
 int cmd_info(int argc, char **argv);
 int cmd_convert(int argc, char **argv);
 int cmd_board(int argc, char **argv);
+int cmd_synth(int argc, char **argv);
 
 #endif

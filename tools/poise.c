@@ -9,6 +9,7 @@ const poise_command poise_commands[] = {
     {"info", cmd_info, "what a BVH clip holds: joints, frames, unit, height, rig map"},
     {"convert", cmd_convert, "re-export a BVH clip (units, frame range), keeping its rig"},
     {"board", cmd_board, "print an AprilTag grid (or chessboard) calibration board as PNG"},
+    {"synth", cmd_synth, "render a synthetic capture (videos + ground truth) from a scene file"},
     {NULL, NULL, NULL},
 };
 
