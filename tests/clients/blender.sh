@@ -32,4 +32,4 @@ if [ "$n" -ne ${#CLIENT_JSON[@]} ]; then
     echo "FAIL: Blender reported $n of ${#CLIENT_JSON[@]} clips" >&2
     exit 1
 fi
-echo "PASS: Blender agrees with our FK within $CLIENT_TOL_MM mm on $n clips"
+echo "PASS: Blender agrees with our FK within $CLIENT_TOL_MM mm on $n clips (our canonical rig + real clips)"

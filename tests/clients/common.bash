@@ -24,7 +24,9 @@ client_missing() {
 : "${POISE_BIN:?run through ctest (POISE_BIN not set)}"
 
 # The helper is built by tests/clients/CMakeLists.txt next to the build's tools/.
-CLIENT_HELPER="${POISE_BVH_POSITIONS:-$(dirname "$POISE_BIN")/../tests/clients/bvh_positions}"
+CLIENT_HELPER_DIR="${POISE_CLIENT_HELPERS:-$(dirname "$POISE_BIN")/../tests/clients}"
+CLIENT_HELPER="$CLIENT_HELPER_DIR/bvh_positions"
+CLIENT_CANONICAL="$CLIENT_HELPER_DIR/canonical_rig"
 
 # The sample: real clips covering the rigs and quirks in ../shared/data.
 CLIENT_CLIPS=(
@@ -48,19 +50,27 @@ CLIENT_CLIPS=(
 CLIENT_WORK="$POISE_TMP/clients-$CLIENT_NAME"
 CLIENT_JSON=()
 
-# Reads each sample clip with our reader, writes it with our writer into
-# CLIENT_WORK and records our FK at CLIENT_SAMPLES frames (default 6).
+# Writes our canonical rig (canonical_rig), then reads it and each sample clip
+# with our reader, writes it with our writer into CLIENT_WORK and records our FK
+# at CLIENT_SAMPLES frames (default 6).
 client_prepare() {
-    [ -x "$CLIENT_HELPER" ] || {
-        echo "FAIL: test helper $CLIENT_HELPER not built" >&2
+    local helper
+    for helper in "$CLIENT_HELPER" "$CLIENT_CANONICAL"; do
+        [ -x "$helper" ] || {
+            echo "FAIL: test helper $helper not built" >&2
+            exit 1
+        }
+    done
+    rm -rf "$CLIENT_WORK"
+    mkdir -p "$CLIENT_WORK/src"
+    "$CLIENT_CANONICAL" "$CLIENT_WORK/src/canonical_rig.bvh" || {
+        echo "FAIL: canonical_rig could not write our rig" >&2
         exit 1
     }
-    rm -rf "$CLIENT_WORK"
-    mkdir -p "$CLIENT_WORK"
     local clip name
-    for clip in "${CLIENT_CLIPS[@]}"; do
+    for clip in "$CLIENT_WORK/src/canonical_rig.bvh" "${CLIENT_CLIPS[@]/#/$POISE_DATA/}"; do
         name="$(basename "$clip" .bvh)"
-        if ! "$CLIENT_HELPER" "$POISE_DATA/$clip" "$CLIENT_WORK/$name.bvh" \
+        if ! "$CLIENT_HELPER" "$clip" "$CLIENT_WORK/$name.bvh" \
             --samples "${CLIENT_SAMPLES:-6}" >"$CLIENT_WORK/$name.json"; then
             echo "FAIL: our reader/writer failed on $clip" >&2
             exit 1

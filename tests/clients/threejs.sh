@@ -18,5 +18,5 @@ status=0
 for json in "${CLIENT_JSON[@]}"; do
     node "$here/threejs_positions.mjs" "$json" "$CLIENT_TOL_MM" || status=1
 done
-[ $status -eq 0 ] && echo "PASS: three.js agrees with our FK within $CLIENT_TOL_MM mm on ${#CLIENT_JSON[@]} clips"
+[ $status -eq 0 ] && echo "PASS: three.js agrees with our FK within $CLIENT_TOL_MM mm on ${#CLIENT_JSON[@]} clips (our canonical rig + real clips)"
 exit $status
