@@ -18,22 +18,25 @@ void poise_optimizer_options_default(poise_optimizer_options *o) {
     o->initial_step = 0.05;
     o->max_iterations = 50;
     o->max_evaluations = 5000;
+    o->pattern_move = 0;
 }
 
+/* A line through x0 along dir (a unit vector for the coordinate lines, the
+ * iteration's net move for the pattern line); points are x0 + t dir. */
 typedef struct line {
     poise_objective_fn f;
     void *user;
-    double *x;
-    int axis;
+    int n;
+    const double *x0, *dir;
+    double *work;
     int evals;
     double zero_tol;
 } line;
 
 static double at(line *L, double t) {
-    double keep = L->x[L->axis];
-    L->x[L->axis] = t;
-    double v = L->f(L->x, L->user);
-    L->x[L->axis] = keep;
+    for (int i = 0; i < L->n; i++)
+        L->work[i] = L->x0[i] + t * L->dir[i];
+    double v = L->f(L->work, L->user);
     L->evals++;
     return isfinite(v) ? v : NAN;
 }
@@ -95,67 +98,82 @@ static double clampd(double v, double lo, double hi) {
     return v < lo ? lo : v > hi ? hi : v;
 }
 
-/* Brackets a minimum along the axis (golden expansion, clipped to the bounds),
- * then refines it with Brent. */
-static double line_min(line *L, double fx, double lo, double hi, double step, double tol) {
-    double x0 = L->x[L->axis];
+/* Brackets a minimum along the line (golden expansion, clipped to [lo, hi] in
+ * t, which contains 0), then refines it with Brent. fx = f at t = 0. Returns the
+ * best value and its t in *tbest. */
+static double line_min(line *L, double fx, double lo, double hi, double step, double tol,
+                       double *tbest) {
+    *tbest = 0;
     if (fx <= L->zero_tol || hi <= lo) return fx;
     if (!(step > 0)) step = 0.05;
     double h = step;
     /* First probe: the side with room; if uphill, the other side. */
-    double b = clampd(x0 + h, lo, hi);
-    if (b == x0) b = clampd(x0 - h, lo, hi), h = -h;
+    double b = clampd(h, lo, hi);
+    if (b == 0) b = clampd(-h, lo, hi), h = -h;
     double fb = at(L, b);
     if (isnan(fb)) return NAN;
     if (fb > fx) {
-        double c = clampd(x0 - h, lo, hi);
-        if (c == x0) { /* at a bound, uphill inward: bracket [x0, b] */
-            double xm;
-            double fm = brent(L, fmin(x0, b), fmax(x0, b), x0, fx, tol, &xm);
-            if (isnan(fm)) return NAN;
-            L->x[L->axis] = xm;
-            return fm;
+        double c = clampd(-h, lo, hi);
+        if (c == 0) { /* at a bound, uphill inward: bracket [0, b] */
+            return brent(L, fmin(0, b), fmax(0, b), 0, fx, tol, tbest);
         }
         double fc = at(L, c);
         if (isnan(fc)) return NAN;
-        if (fc >= fx) { /* x0 is bracketed by c and b */
-            double xm;
-            double fm = brent(L, fmin(c, b), fmax(c, b), x0, fx, tol, &xm);
-            if (isnan(fm)) return NAN;
-            L->x[L->axis] = xm;
-            return fm;
-        }
+        if (fc >= fx) /* 0 is bracketed by c and b */
+            return brent(L, fmin(c, b), fmax(c, b), 0, fx, tol, tbest);
         b = c, fb = fc, h = -h; /* go downhill the other way */
     }
-    /* Downhill from x0 through b: expand until the value rises or a bound stops us. */
-    double a = x0, fa = fx;
+    /* Downhill from 0 through b: expand until the value rises or a bound stops us. */
+    double a = 0;
     while (fb > L->zero_tol && L->evals < LINE_MAX_EVALS) {
         double c = clampd(b + GOLD * (b - a), lo, hi);
-        if (c == b) { /* the minimum is at the bound (or beyond it) */
-            L->x[L->axis] = b;
-            return fb;
-        }
+        if (c == b) break; /* the minimum is at the bound (or beyond it) */
         double fc = at(L, c);
         if (isnan(fc)) return NAN;
-        if (fc >= fb) { /* bracket a < b < c (in either direction) */
-            double xm;
-            double fm = brent(L, fmin(a, c), fmax(a, c), b, fb, tol, &xm);
-            if (isnan(fm)) return NAN;
-            L->x[L->axis] = xm;
-            return fm;
-        }
-        a = b, fa = fb, b = c, fb = fc;
+        if (fc >= fb) /* bracket a < b < c (in either direction) */
+            return brent(L, fmin(a, c), fmax(a, c), b, fb, tol, tbest);
+        a = b, b = c, fb = fc;
     }
-    (void)fa;
-    L->x[L->axis] = b;
+    *tbest = b;
     return fb;
 }
 
-double poise_line_minimize(poise_objective_fn f, void *user, double *x, int axis, double fx,
+/* One line search from x along dir within the box; moves x. */
+static double search(poise_objective_fn f, void *user, int n, double *x, const double *dir,
+                     const double *lo, const double *hi, double fx, double step, double tol,
+                     double zero_tol, int *evals) {
+    double x0[POISE_OPT_MAX_DIM], work[POISE_OPT_MAX_DIM];
+    memcpy(x0, x, sizeof(double) * n);
+    /* t range keeping x0 + t dir inside the box */
+    double tlo = -INFINITY, thi = INFINITY;
+    for (int i = 0; i < n; i++) {
+        if (dir[i] > 0)
+            tlo = fmax(tlo, (lo[i] - x0[i]) / dir[i]), thi = fmin(thi, (hi[i] - x0[i]) / dir[i]);
+        else if (dir[i] < 0)
+            tlo = fmax(tlo, (hi[i] - x0[i]) / dir[i]), thi = fmin(thi, (lo[i] - x0[i]) / dir[i]);
+    }
+    if (tlo > 0) tlo = 0;
+    if (thi < 0) thi = 0;
+    line L = {f, user, n, x0, dir, work, 0, zero_tol};
+    double t;
+    double v = line_min(&L, fx, tlo, thi, step, tol, &t);
+    *evals += L.evals;
+    if (isnan(v)) return NAN;
+    for (int i = 0; i < n; i++)
+        x[i] = clampd(x0[i] + t * dir[i], lo[i], hi[i]);
+    return v;
+}
+
+double poise_line_minimize(poise_objective_fn f, void *user, int n, double *x, int axis, double fx,
                            double lo, double hi, double step, double tol, int *evals) {
-    line L = {f, user, x, axis, 0, -INFINITY};
-    double v = line_min(&L, fx, lo, hi, step, tol);
-    if (evals) *evals += L.evals;
+    if (n < 1 || n > POISE_OPT_MAX_DIM || axis < 0 || axis >= n) return NAN;
+    double dir[POISE_OPT_MAX_DIM] = {0}, blo[POISE_OPT_MAX_DIM], bhi[POISE_OPT_MAX_DIM];
+    for (int i = 0; i < n; i++)
+        blo[i] = x[i], bhi[i] = x[i];
+    dir[axis] = 1.0, blo[axis] = lo, bhi[axis] = hi;
+    int e = 0;
+    double v = search(f, user, n, x, dir, blo, bhi, fx, step, tol, -INFINITY, &e);
+    if (evals) *evals += e;
     return v;
 }
 
@@ -193,12 +211,15 @@ int poise_optimize(poise_objective_fn f, void *user, int n, double *x, const dou
         }
         double f_start = fx;
         r.iterations++;
+        double x_start[POISE_OPT_MAX_DIM];
+        memcpy(x_start, x, sizeof(double) * n);
         for (int i = 0; i < n && fx > opt->zero_tol; i++) {
             if (fixed && fixed[i]) continue;
-            line L = {f, user, x, i, 0, opt->zero_tol};
+            double dir[POISE_OPT_MAX_DIM] = {0};
+            dir[i] = 1.0;
             double s = step && step[i] > 0 ? step[i] : opt->initial_step;
-            double fn = line_min(&L, fx, lo[i], hi[i], s, opt->line_tol);
-            r.evaluations += L.evals;
+            double fn = search(f, user, n, x, dir, lo, hi, fx, s, opt->line_tol, opt->zero_tol,
+                               &r.evaluations);
             if (isnan(fn)) {
                 r.f = fx;
                 if (res) *res = r;
@@ -208,6 +229,25 @@ int poise_optimize(poise_objective_fn f, void *user, int n, double *x, const dou
                                        i, x[i]);
             }
             fx = fn;
+        }
+        if (opt->pattern_move && fx > opt->zero_tol) {
+            /* One extra line along the iteration's net move (Powell's extrapolated
+             * direction; the unit-vector set itself is kept): cuts the zig-zag of
+             * coordinate steps in a valley across the axes. t = 1 repeats the move. */
+            double dir[POISE_OPT_MAX_DIM], len = 0;
+            for (int i = 0; i < n; i++)
+                dir[i] = x[i] - x_start[i], len += dir[i] * dir[i];
+            if (len > 0) {
+                double fn = search(f, user, n, x, dir, lo, hi, fx, 1.0, opt->line_tol / sqrt(len),
+                                   opt->zero_tol, &r.evaluations);
+                if (isnan(fn)) {
+                    r.f = fx;
+                    if (res) *res = r;
+                    return poise_error_set(err, "optimizer: objective is not finite along the "
+                                                "pattern move");
+                }
+                fx = fn;
+            }
         }
         if (fx <= opt->zero_tol) break;
         if (f_start - fx < opt->rel_tol * fabs(fx) + opt->abs_tol) {

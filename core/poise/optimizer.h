@@ -42,6 +42,12 @@ typedef struct poise_optimizer_options {
     int max_iterations;
     /* Evaluation cap; the search stops with the best point so far. Default 5000. */
     int max_evaluations;
+    /* 1: after each pass over the unit vectors, one more line minimisation along
+     * the pass's net move (Powell's extrapolated direction; the direction set
+     * stays the unit vectors). Cuts the zig-zag of coordinate steps along a
+     * valley that crosses the axes (a reach constraint coupling every torso
+     * amplitude). Default 0: the paper's plain unit-vector search. */
+    int pattern_move;
 } poise_optimizer_options;
 
 /* Why the search stopped. */
@@ -72,12 +78,12 @@ int poise_optimize(poise_objective_fn f, void *user, int n, double *x, const dou
                    const poise_optimizer_options *opt, poise_optimizer_result *res,
                    poise_error *err);
 
-/* One Brent line minimisation of g(t) = f(x + t e_axis) on [lo, hi] bounds of
- * that coordinate, starting at the current x[axis] with known value fx. Used by
- * poise_optimize; exposed for the tests. Returns the new f and updates x[axis];
- * *evals is incremented by the evaluations used. A non-finite value is returned
- * as NAN. */
-double poise_line_minimize(poise_objective_fn f, void *user, double *x, int axis, double fx,
+/* One bracketed Brent line minimisation of coordinate `axis` of the n-vector x
+ * within [lo, hi], starting at the current x[axis] with known value fx (the
+ * building block of poise_optimize; exposed for the tests). Returns the new f and
+ * updates x[axis]; *evals is incremented by the evaluations used. A non-finite
+ * objective returns NAN. */
+double poise_line_minimize(poise_objective_fn f, void *user, int n, double *x, int axis, double fx,
                            double lo, double hi, double step, double tol, int *evals);
 
 #ifdef __cplusplus

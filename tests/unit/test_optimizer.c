@@ -93,7 +93,7 @@ int main(void) {
     prob q = {0, {0}};
     double t[1] = {-1.0};
     int evals = 0;
-    double f = poise_line_minimize(line1, &q, t, 0, line1(t, &q), -5, 5, 0.1, 1e-5, &evals);
+    double f = poise_line_minimize(line1, &q, 1, t, 0, line1(t, &q), -5, 5, 0.1, 1e-5, &evals);
     check_note("Brent on cosh: x=%.6f f=%.9f in %d evaluations", t[0], f, evals);
     CHECK_NEAR(t[0], 0.3, 1e-4, "Brent minimiser");
     CHECK(evals < 30, "Brent evaluations %d", evals);
