@@ -118,7 +118,7 @@ static int validate(const poise_clip *clip, poise_error *err) {
     for (int j = 0; j < clip->njoints; j++) {
         const poise_clip_joint *jt = &clip->joints[j];
         const char *name = jt->name ? jt->name : "";
-        if (!jt->is_end_site && !name_is_writable(name))
+        if (!(jt->is_end_site && name[0] == '\0') && !name_is_writable(name))
             return poise_error_set(err,
                                    "joint %d: name '%s' cannot be written to BVH (expected a "
                                    "non-empty name without control characters, surrounding "
@@ -289,7 +289,17 @@ static void write_joint_open(sbuf *b, const poise_clip *clip, const layout *L, i
     const poise_clip_joint *jt = &clip->joints[j];
     sb_indent(b, depth);
     if (jt->is_end_site) {
-        sb_str(b, "End Site\n");
+        /* the reader's default name needs no text; any other is kept after
+         * "End Site" (Blender's and three.js's readers ignore it) */
+        sb_str(b, "End Site");
+        const char *parent = clip->joints[jt->parent].name;
+        size_t np = strlen(parent);
+        const char *name = jt->name ? jt->name : "";
+        if (name[0] && !(strncmp(name, parent, np) == 0 && strcmp(name + np, "_end") == 0)) {
+            sb_str(b, " ");
+            sb_str(b, name);
+        }
+        sb_str(b, "\n");
     } else {
         sb_str(b, j == 0 ? "ROOT " : "JOINT ");
         sb_str(b, jt->name);

@@ -22,7 +22,9 @@
  * (and reads a missing axis as 0). A constant translation is folded into OFFSET.
  * Rotation channels keep their order. Joints are written depth-first, children in
  * index order, so a clip read from a file is written in its own joint order. End
- * Sites are written as plain "End Site" (a re-read names them "<parent>_end").
+ * Sites are written as "End Site", followed by their name unless it is the
+ * reader's default "<parent>_end" (Blender and three.js ignore the name; found by
+ * the fuzzer: a named End Site must survive the round trip).
  * By default values are printed as the shortest text that reads back as the same
  * double, so read -> write -> read reproduces every value exactly. */
 #ifndef POISE_BVH_H

@@ -1,8 +1,9 @@
 /* The malformed-BVH corpus (tests/bvh-malformed/MANIFEST): every "error" case fails
  * with a message starting "<path>:<line>: " and containing its specific text, and
  * leaves the clip empty (never a partial clip); every "warn" case reads, holds the
- * rows present and carries the expected warning. Every .bvh in the folder must be
- * listed, so a new regression file cannot be forgotten. Run under ASan in CI. */
+ * rows present and carries the expected warning; every "roundtrip" case (inputs
+ * the fuzzer found) reads and survives read -> write -> read exactly. Every .bvh in the folder must
+ * be listed, so a new regression file cannot be forgotten. Run under ASan in CI. */
 #define _POSIX_C_SOURCE 200809L
 #include "check.h"
 #include "test_bvh_util.h"
@@ -19,7 +20,7 @@ int main(void) {
     CHECK(fp != NULL, "cannot open %s", manifest);
     if (!fp) return check_done();
     char line[2048], *listed[MAX_CASES];
-    int nlisted = 0, nerrors = 0, nwarns = 0;
+    int nlisted = 0, nerrors = 0, nwarns = 0, nroundtrips = 0;
     while (fgets(line, sizeof line, fp)) {
         line[strcspn(line, "\r\n")] = '\0';
         if (line[0] == '#' || line[0] == '\0') continue;
@@ -46,6 +47,22 @@ int main(void) {
             CHECK(clip.njoints == 0 && clip.joints == NULL && clip.motion == NULL &&
                       clip.nframes == 0 && clip.nwarnings == 0,
                   "%s: a partial clip was returned", fields[1]);
+        } else if (strcmp(fields[0], "roundtrip") == 0) {
+            nroundtrips++;
+            CHECK(rc == 0, "%s: expected to read, failed: %s", fields[1], err.message);
+            poise_clip back;
+            if (rc == 0 && tb_roundtrip(&clip, NULL, &back, &err) == 0) {
+                char why[512] = "";
+                CHECK(tb_same_hierarchy(&clip, &back, why, sizeof why), "%s (%s): %s", fields[1],
+                      fields[3], why);
+                double e = tb_max_world_error(&clip, &back);
+                CHECK(e == 0, "%s: round trip world error %.3g", fields[1], e);
+                check_note("%s: round trip keeps %d joints, world error %.3g (%s)", fields[1],
+                           back.njoints, e, fields[3]);
+                poise_clip_free(&back);
+            } else {
+                CHECK(rc != 0, "%s: round trip failed: %s", fields[1], err.message);
+            }
         } else {
             nwarns++;
             CHECK(rc == 0, "%s: expected a warning, failed: %s", fields[1], err.message);
@@ -64,7 +81,8 @@ int main(void) {
         poise_clip_free(&clip);
     }
     fclose(fp);
-    check_note("%d error cases, %d warning cases", nerrors, nwarns);
+    check_note("%d error cases, %d warning cases, %d round-trip cases", nerrors, nwarns,
+               nroundtrips);
     CHECK(nerrors >= 50, "expected at least 50 error cases, found %d", nerrors);
 
     /* every .bvh in the folder is listed */
