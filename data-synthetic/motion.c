@@ -22,7 +22,7 @@ int poise_motion_kind_from_name(const char *name) {
 void poise_motion_segment_default(poise_motion_segment *seg, int kind) {
     memset(seg, 0, sizeof *seg);
     seg->kind = kind;
-    seg->duration = kind == POISE_MOTION_STEP ? 2.0 : 3.0;
+    seg->duration = 3.0;
     seg->amplitude = 1.0;
     seg->side = POISE_LEFT;
     seg->length = 0.35;
@@ -300,6 +300,23 @@ static poise_quat yaw_quat(double yaw) {
     return poise_quat_about(1, yaw);
 }
 
+/* Lowers the pelvis so each leg is at most 99.3% extended (knees about 7 deg). */
+static void cap_pelvis_height(const poise_body *b, const plan *pl, const poise_vec3 A[2],
+                              double rest_y, poise_pose *pose) {
+    double y = rest_y - pl->drop;
+    for (int k = 0; k < 2; k++) {
+        int hip = k ? POISE_HIP_R : POISE_HIP_L;
+        double Lmax =
+            0.993 * (poise_v3_norm(b->offset[hip + 1]) + poise_v3_norm(b->offset[hip + 2]));
+        poise_vec3 off = poise_quat_rotate(pose->root_rot, b->offset[hip]);
+        double dx = pose->root_pos.x + off.x - A[k].x, dz = pose->root_pos.z + off.z - A[k].z;
+        double h2 = Lmax * Lmax - dx * dx - dz * dz;
+        double ymax = A[k].y + (h2 > 0 ? sqrt(h2) : 0) - off.y;
+        if (ymax < y) y = ymax;
+    }
+    pose->root_pos.y = y;
+}
+
 /* Solves the plan into a pose: pelvis height capped so both feet stay reachable
  * with bent knees, pelvis shifted until the COM projects on the target. */
 static void solve_plan(const poise_body *b, const plan *pl, poise_pose *pose) {
@@ -315,20 +332,8 @@ static void solve_plan(const poise_body *b, const plan *pl, poise_pose *pose) {
     }
     double rest_y = b->offset[POISE_PELVIS].y;
     pose->root_pos = poise_v3(pl->com_x, rest_y - pl->drop, pl->com_z);
-    for (int it = 0; it < 12; it++) {
-        /* Cap the pelvis height so each leg is at most 99.3% extended (knees ~7 deg). */
-        double y = rest_y - pl->drop;
-        for (int k = 0; k < 2; k++) {
-            int hip = k ? POISE_HIP_R : POISE_HIP_L;
-            double Lmax =
-                0.993 * (poise_v3_norm(b->offset[hip + 1]) + poise_v3_norm(b->offset[hip + 2]));
-            poise_vec3 off = poise_quat_rotate(pose->root_rot, b->offset[hip]);
-            double dx = pose->root_pos.x + off.x - A[k].x, dz = pose->root_pos.z + off.z - A[k].z;
-            double h2 = Lmax * Lmax - dx * dx - dz * dz;
-            double ymax = A[k].y + (h2 > 0 ? sqrt(h2) : 0) - off.y;
-            if (ymax < y) y = ymax;
-        }
-        pose->root_pos.y = y;
+    for (int it = 0; it < 16; it++) {
+        cap_pelvis_height(b, pl, A, rest_y, pose);
         poise_fk fk;
         poise_fk_compute(b, pose, &fk);
         for (int k = 0; k < 2; k++) {
@@ -339,9 +344,11 @@ static void solve_plan(const poise_body *b, const plan *pl, poise_pose *pose) {
         poise_vec3 com = poise_body_com(b, &fk);
         double ex = pl->com_x - com.x, ez = pl->com_z - com.z;
         pose->root_pos.x += ex, pose->root_pos.z += ez;
-        if (fabs(ex) < 1e-5 && fabs(ez) < 1e-5 && it >= 2) break;
+        if (fabs(ex) < 1e-6 && fabs(ez) < 1e-6 && it >= 2) break;
     }
-    /* Final leg solve at the final pelvis position: feet exact. */
+    /* Final height cap and leg solve at the final pelvis position: the feet are
+     * exact and the legs never snap straight. */
+    cap_pelvis_height(b, pl, A, rest_y, pose);
     poise_fk fk;
     poise_fk_compute(b, pose, &fk);
     for (int k = 0; k < 2; k++) {

@@ -57,7 +57,7 @@ typedef struct poise_motion_segment {
     double angle;     /* turn angle, radians, + = left (turn) */
 } poise_motion_segment;
 
-/* Defaults for a kind: duration 3 s (step 2 s, turn 3 s), amplitude 1, side left,
+/* Defaults for a kind: duration 3 s, amplitude 1, side left,
  * length 0.35 m, angle 60 deg. */
 void poise_motion_segment_default(poise_motion_segment *seg, int kind);
 
