@@ -18,6 +18,9 @@ extern const poise_command poise_commands[];
 int cmd_info(int argc, char **argv);
 int cmd_convert(int argc, char **argv);
 int cmd_board(int argc, char **argv);
+int cmd_track(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
+int cmd_pose(int argc, char **argv);
+int cmd_sets(int argc, char **argv);
 
 #endif

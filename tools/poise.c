@@ -9,7 +9,10 @@ const poise_command poise_commands[] = {
     {"info", cmd_info, "what a BVH clip holds: joints, frames, unit, height, rig map"},
     {"convert", cmd_convert, "re-export a BVH clip (units, frame range), keeping its rig"},
     {"board", cmd_board, "print an AprilTag grid (or chessboard) calibration board as PNG"},
+    {"track", cmd_track, "AprilTag tracks (CSV) from rig videos or still images"},
     {"synth", cmd_synth, "render a synthetic capture (videos + ground truth) from a scene file"},
+    {"pose", cmd_pose, "solve one expressive pose (shape set, balance, reach, gaze) as BVH"},
+    {"sets", cmd_sets, "list the shape sets: intensity range, what each drives, switches"},
     {NULL, NULL, NULL},
 };
 
