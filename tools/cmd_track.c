@@ -1,4 +1,5 @@
 /* poise track: AprilTag tracks from videos (one per rig camera) or stills. */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
