@@ -18,6 +18,7 @@ void poise_calib_options_default(poise_calib_options *o) {
     o->bad_view_px = 1.0;
     o->bad_view_factor = 3.0;
     o->floor_frame = -1;
+    o->synchronized = 1;
 }
 
 void poise_calib_view_free(poise_calib_view *v) {
@@ -582,6 +583,7 @@ int poise_calib_rig(const poise_calib_input *inputs, int ncams,
         }
         int nshared = 0;
         for (int f = 0; f <= maxf; f++) {
+            if (!o->synchronized && f != o->floor_frame) continue;
             int seen = 0;
             for (int c = 0; c < ncams; c++) {
                 int v = find_view(&inputs[c], f);
@@ -706,7 +708,8 @@ int poise_calib_rig(const poise_calib_input *inputs, int ncams,
         int s = 0;
         while (slot_frame[s] != o->floor_frame)
             s++;
-        pose w2b = {poise_mat3_transpose(poise_board_floor_rotation()), {0, 0, 0}};
+        /* world = F (board - origin), F = the floor rotation */
+        pose w2b = {poise_mat3_transpose(poise_board_floor_rotation()), o->floor_origin};
         world_to_ref = pose_mul(jp.board_pose[s], w2b);
         if (rep->floor_cameras < ncams)
             warn(rep,

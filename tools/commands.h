@@ -19,8 +19,10 @@ int cmd_info(int argc, char **argv);
 int cmd_convert(int argc, char **argv);
 int cmd_board(int argc, char **argv);
 int cmd_track(int argc, char **argv);
+int cmd_calibrate(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_pose(int argc, char **argv);
 int cmd_sets(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 #endif

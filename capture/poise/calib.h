@@ -15,8 +15,9 @@
  *    refinement of all camera poses and all board poses over every corner of every
  *    good view (intrinsics held fixed; Schur complement on the board poses).
  * 4. World frame: the board pose at floor_frame (the board lying face up on the
- *    floor), board point (u, v, 0) -> world (u, 0, v) (poise/board.h). Without a
- *    floor frame the world is camera 0's frame.
+ *    floor): origin at opts->floor_origin on the board, axes as poise_board_floor_rotation: board
+ * +x -> world +X, printed face normal -> world +Y (up), board +y -> world +Z. Without a floor frame
+ * the world is camera 0's frame.
  *
  * Pixels: OpenCV pixel-centre convention throughout (poise/camera.h).
  * This header hides OpenCV (capture/calib_cv.cpp) and pure C (capture/calib.c). */
@@ -64,6 +65,13 @@ typedef struct poise_calib_options {
     double bad_view_px;     /* absolute bad-view floor, px RMS (default 1.0) */
     double bad_view_factor; /* relative bad-view threshold x median (default 3) */
     int floor_frame;        /* frame with the board on the floor, -1 = none */
+    /* 1 (default): views of different cameras with the same frame number were taken
+     * at the same instant (synchronised videos) and tie the cameras together. 0: only
+     * the floor frame is shared (per-camera sweeps + one floor still per camera). */
+    int synchronized;
+    /* Board-frame point that becomes the world origin at the floor frame (default
+     * (0,0,0), the board origin; poise calibrate passes the pattern's centre). */
+    poise_vec3 floor_origin;
 } poise_calib_options;
 
 void poise_calib_options_default(poise_calib_options *o);
