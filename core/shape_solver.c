@@ -40,6 +40,9 @@ typedef struct solver {
     poise_head_result head;
     poise_lb_result lbres;
     int pose_evals, obj_evals, balance_evals;
+    /* Gaze hold (see hold_gaze): neck and head angles frozen during balance. */
+    int hold_head, gaze_held;
+    double head_angles[6];
     /* Linear balance prediction for the reach rounds (see predict_setup). */
     int predict;
     double amp0[POISE_AMP_COUNT];
@@ -84,7 +87,9 @@ static poise_vec3 eval_full(solver *s, const double offset[2]) {
     s->offset[0] = offset[0], s->offset[1] = offset[1];
     s->lb.ankle_offset_x = offset[0];
     s->lb.ankle_offset_z = offset[1];
-    poise_lower_body_solve(s->body, &s->lb, &p->lower_body, &s->pose, &s->lbres);
+    /* No result record here (it costs a readback per call); fill_result gets it
+     * once for the final offsets. */
+    poise_lower_body_solve(s->body, &s->lb, &p->lower_body, &s->pose, NULL);
     poise_torso t;
     torso_from_amps(&p->torso, s->amp, &t);
     poise_torso_apply(&t, &s->pose);
@@ -97,7 +102,9 @@ static poise_vec3 eval_full(solver *s, const double offset[2]) {
         else
             poise_arm_solve_free(s->body, side, collar, &p->arm[side], &s->pose, &s->arm[side]);
     }
-    if (p->gaze_active)
+    if (s->hold_head)
+        memcpy(&s->pose.angle[POISE_DOF_NECK_X - 6], s->head_angles, sizeof s->head_angles);
+    else if (p->gaze_active)
         poise_head_look_at(s->body, &s->fk.joint[POISE_CHEST], p->gaze_point, p->head_weight,
                            &p->head, &s->pose, &s->head);
     poise_fk_compute(s->body, &s->pose, &s->fk);
@@ -115,9 +122,24 @@ static int balance_cb(void *user, const double offset[2], poise_vec2 *com_xz, po
 }
 
 /* Exact balance at the current amplitudes (warm from *bs). The last evaluation
- * is at the returned offsets, so s->pose is the balanced pose. */
+ * is at the returned offsets, so s->pose is the balanced pose.
+ *
+ * Gaze hold: a look-at can make the COM a discontinuous function of the offsets
+ * (a gaze point nearly behind the head: the head's turn flips side as the chest
+ * moves by a hair), which stalls the search. Then the neck and head angles of
+ * the closest pose are frozen and the search runs again: the COM lands exactly,
+ * and the gaze aims from a chest a few millimetres from where it was computed
+ * (the result's gaze_error reports the achieved aim). */
 static int balance(solver *s, poise_balance_state *bs, poise_balance_result *br, poise_error *err) {
-    return poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
+    int rc = poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
+    if (rc && s->p->gaze_active && !s->hold_head) {
+        memcpy(s->head_angles, &s->pose.angle[POISE_DOF_NECK_X - 6], sizeof s->head_angles);
+        s->hold_head = 1;
+        rc = poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
+        s->gaze_held = 1;
+        s->hold_head = 0;
+    }
+    return rc;
 }
 
 static void shoulders(solver *s, const double *amp, poise_vec3 out[2]);
@@ -168,7 +190,7 @@ static void shoulders(solver *s, const double *amp, poise_vec3 out[2]) {
  * the COM's sensitivity to each amplitude (finite differences over full
  * evaluations), the balance Jacobian of the search, and the shoulders'
  * sensitivity to the offsets. Restores the held lower body afterwards. */
-static void predict_setup(solver *s, const poise_balance_state *bs) {
+static void predict_setup(solver *s, const poise_balance_state *bs, const int *fixed) {
     s->predict = 0;
     if (!bs->J_valid) return;
     const double *J = bs->J;
@@ -181,7 +203,7 @@ static void predict_setup(solver *s, const poise_balance_state *bs) {
     const double h = 1e-4;
     for (int i = 0; i < POISE_AMP_COUNT; i++) {
         s->K[0][i] = s->K[1][i] = 0;
-        if (s->p->amp[i].fixed) continue;
+        if (fixed[i]) continue;
         s->amp[i] = s->amp0[i] + h;
         poise_vec3 c = eval_full(s, off0);
         s->amp[i] = s->amp0[i];
@@ -302,8 +324,20 @@ static void fill_result(solver *s, poise_shape_result *r) {
     }
     r->gaze_active = p->gaze_active;
     r->head = s->head;
-    r->gaze_error = p->gaze_active ? s->head.gaze_error : 0;
-    r->lower_body = s->lbres;
+    r->gaze_error = 0;
+    if (p->gaze_active) { /* achieved aim: head +Z vs the direction to the point */
+        const poise_xform *h = &s->fk.joint[POISE_HEAD];
+        poise_vec3 f = poise_quat_rotate(h->rot, poise_v3(0, 0, 1));
+        poise_vec3 d = poise_v3_normalize(poise_v3_sub(p->gaze_point, h->pos));
+        r->gaze_error = atan2(poise_v3_norm(poise_v3_cross(f, d)), poise_v3_dot(f, d));
+    }
+    r->gaze_held = s->gaze_held;
+    {
+        poise_pose scratch = s->pose; /* same offsets: the same lower body, with its record */
+        s->lb.ankle_offset_x = s->offset[0], s->lb.ankle_offset_z = s->offset[1];
+        poise_lower_body_solve(b, &s->lb, &p->lower_body, &scratch, &s->lbres);
+        r->lower_body = s->lbres;
+    }
     r->objective = exact_objective(s);
     int outside = 0;
     for (int d = 6; d < POISE_DOF_COUNT; d++) {
@@ -361,6 +395,12 @@ static int solve(const poise_body *body, const poise_shape_params *p, poise_shap
     for (int i = 0; i < POISE_AMP_COUNT; i++) {
         lo[i] = p->amp[i].lo, hi[i] = p->amp[i].hi;
         fixed[i] = p->amp[i].fixed;
+    }
+    /* A straight class has all-zero weights: its amplitude moves nothing, so
+     * searching it would only spend evaluations. */
+    if (p->torso.sagittal_class == POISE_SPINE_STRAIGHT) fixed[POISE_AMP_SAGITTAL] = 1;
+    if (p->torso.coronal_class == POISE_SPINE_STRAIGHT) fixed[POISE_AMP_CORONAL] = 1;
+    for (int i = 0; i < POISE_AMP_COUNT; i++) {
         step[i] = 0.05 * (hi[i] - lo[i]) / 2; /* 5% of the half range */
     }
     int status = 0;
@@ -380,7 +420,7 @@ static int solve(const poise_body *body, const poise_shape_params *p, poise_shap
         status = balance(&s, &state->balance, &br, &berr);
         for (int round = 0; round < p->max_rounds; round++) {
             res->rounds++;
-            predict_setup(&s, &state->balance);
+            predict_setup(&s, &state->balance, fixed);
             if (poise_optimize(objective, &s, POISE_AMP_COUNT, s.amp, lo, hi, step, fixed, &p->opt,
                                &orr, err))
                 return -1;

@@ -53,9 +53,9 @@ void poise_shape_params_default(const poise_body *body, poise_shape_params *p) {
      * an iteration gains less than 1% or 1e-4. */
     p->opt.pattern_move = 1;
     p->opt.zero_tol = 1e-3;
-    p->opt.rel_tol = 1e-2;
+    p->opt.rel_tol = 5e-2;
     p->opt.abs_tol = 1e-4;
-    p->reach_shoulder_tol = 1e-3;
+    p->reach_shoulder_tol = 3e-3;
     p->max_rounds = 6;
 }
 

@@ -130,10 +130,11 @@ typedef struct poise_shape_params {
     poise_head_options head;
 
     /* ---- optimizer ---- */
-    poise_optimizer_options opt; /* defaults here: zero_tol 1e-3, rel_tol 1e-2,
+    poise_optimizer_options opt; /* defaults here: zero_tol 1e-3, rel_tol 5e-2,
                                     abs_tol 1e-4, pattern_move 1 */
     /* Reach rounds stop when the shoulders move less than this between the held
-     * and the rebalanced lower body, metres. Default 1e-3; at most max_rounds
+     * and the rebalanced lower body, metres. Default 3e-3 (the reach penalty's
+     * 10% margin absorbs it; the final reach is analytic); at most max_rounds
      * (default 6) rounds. */
     double reach_shoulder_tol;
     int max_rounds;
@@ -194,7 +195,11 @@ typedef struct poise_shape_result {
         double max_reach_m;       /* full arm reach */
     } reach[2];
     int gaze_active;
-    double gaze_error;   /* angle between head forward and gaze, rad */
+    double gaze_error;   /* angle between head forward (+Z) and the direction to the
+                            gaze point at the solution, rad; with head_weight < 1
+                            it includes the eyes' share */
+    int gaze_held;       /* 1: balance needed the gaze-hold fallback (a gaze point
+                            nearly behind the head; see shape_solver.c) */
     double objective;    /* final objective (exact pose) */
     int iterations;      /* optimizer iterations, summed over reach rounds */
     int rounds;          /* reach rounds (0 without wrist targets) */

@@ -1,0 +1,8 @@
+# Benchmarks: programs that print figures, not tests (not run by ctest).
+#   build/bench/bench_solver   median / p99 microseconds per shape solve
+add_executable(bench_solver bench_solver.c)
+target_link_libraries(bench_solver PRIVATE poise_core)
+#   build/bench/bench_fit CLIP.bvh [threads]   frames/s of poise_fit_clip (clip refit)
+add_executable(bench_fit bench_fit.c)
+target_link_libraries(bench_fit PRIVATE poise_fit poise_core)
+set_target_properties(bench_fit PROPERTIES LINKER_LANGUAGE CXX)
