@@ -49,6 +49,23 @@ extern "C" int poise_image_save_gray(const char *path, const poise_image *img, p
     return poise_atomic_write(path, buf.data(), buf.size(), err);
 }
 
+extern "C" int poise_image_save_rgb(const char *path, int width, int height, int stride,
+                                    const uint8_t *rgb, poise_error *err) {
+    std::string p(path);
+    size_t dot = p.find_last_of('.');
+    std::string ext = dot == std::string::npos ? ".png" : p.substr(dot);
+    cv::Mat m(height, width, CV_8UC3, const_cast<uint8_t *>(rgb), stride), bgr;
+    std::vector<uchar> buf;
+    try {
+        cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+        if (!cv::imencode(ext, bgr, buf))
+            return poise_error_set(err, "%s: cannot encode '%s' images", path, ext.c_str());
+    } catch (const cv::Exception &e) {
+        return poise_error_set(err, "%s: cannot encode image: %s", path, e.what());
+    }
+    return poise_atomic_write(path, buf.data(), buf.size(), err);
+}
+
 extern "C" void poise_image_free(poise_image *img) {
     std::free(img->data);
     std::memset(img, 0, sizeof *img);

@@ -118,8 +118,10 @@ void raster_triangle(raster_target *t, const raster_vert vin[3], const raster_ma
         double q0 = p0.a * xa + p0.b * y + p0.c, q1 = p1.a * xa + p1.b * y + p1.c;
         for (int x = xa; x <= xb; x++, z += pz.a, q0 += p0.a, q1 += p1.a) {
             long idx = row + x;
-            if (!(z > t->invz[idx])) continue;
-            t->invz[idx] = (float)z;
+            if (!m->on_top) {
+                if (!(z > t->invz[idx])) continue;
+                t->invz[idx] = (float)z;
+            }
             if (t->id) t->id[idx] = m->id;
             const float *c;
             float s, g;

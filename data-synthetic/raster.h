@@ -38,6 +38,7 @@ typedef struct raster_material {
     float ink[3], paper[3];    /* TAG / FLOOR: the two albedo colours, 0..255 */
     double cell;               /* FLOOR checker cell, metres */
     uint16_t id;               /* written to the id buffer (0 for non-tag geometry) */
+    int on_top;                /* 1: no depth test, depth not written (overlays) */
     /* Filled by raster_triangle: luma of rgb, ink, paper for grey targets. */
     float g_rgb, g_ink, g_paper;
 } raster_material;

@@ -461,8 +461,8 @@ static void draw_floor(const draw_ctx *d, const poise_camera *cam) {
         m.ink[0] = m.ink[1] = m.ink[2] = 95;
         m.paper[0] = m.paper[1] = m.paper[2] = 150;
     } else {
-        m.ink[0] = 95, m.ink[1] = 105, m.ink[2] = 120;
-        m.paper[0] = 150, m.paper[1] = 158, m.paper[2] = 168;
+        m.ink[0] = 118, m.ink[1] = 126, m.ink[2] = 140;
+        m.paper[0] = 152, m.paper[1] = 160, m.paper[2] = 172;
     }
     const double L = FLOOR_HALF;
     poise_vec3 w[4] = {{-L, 0, -L}, {-L, 0, L}, {L, 0, L}, {L, 0, -L}};
@@ -580,6 +580,7 @@ static void draw_overlays(const draw_ctx *d, const poise_camera *cam,
     for (int i = 0; i < s->ntris; i++) {
         raster_material m = {0};
         m.kind = RASTER_FLAT;
+        m.on_top = d->r->opt.overlays_on_top != 0;
         for (int c = 0; c < 3; c++)
             m.rgb[c] = s->tris[i].rgb[c];
         cam_vert tri[3];

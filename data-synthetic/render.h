@@ -142,6 +142,9 @@ typedef struct poise_render_options {
     const char *family;
     /* Lathe resolution of capsules: segments around the axis (default 24). */
     int capsule_sides;
+    /* 1: overlay triangles (poise_render_subframe.tris) are drawn over everything, without
+     * the z-test (e.g. a support polygon under a foot); 0 (default): z-tested. */
+    int overlays_on_top;
 } poise_render_options;
 
 /* Fills the defaults documented above. */

@@ -23,5 +23,6 @@ int cmd_calibrate(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_pose(int argc, char **argv);
 int cmd_sets(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 #endif

@@ -13,6 +13,7 @@ const poise_command poise_commands[] = {
     {"synth", cmd_synth, "render a synthetic capture (videos + ground truth) from a scene file"},
     {"pose", cmd_pose, "solve one expressive pose (shape set, balance, reach, gaze) as BVH"},
     {"sets", cmd_sets, "list the shape sets: intensity range, what each drives, switches"},
+    {"render", cmd_render, "preview a canonical clip: shaded figure, COM, support polygon (PNG/AVI)"},
     {"calibrate", cmd_calibrate, "camera intrinsics, extrinsics and floor frame from board videos"},
     {NULL, NULL, NULL},
 };
