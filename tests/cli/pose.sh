@@ -80,6 +80,16 @@ done
 "$POISE" pose --params "$SRC/docs/examples/params-reach.json" -o "$T/exp.bvh" --report "$T/exp.json" >/dev/null 2>"$T/err.txt" && ok || fail "params example: $(cat "$T/err.txt")"
 check "params example applied" "$T/exp.json" "r['params']['dominant'] == 'left' and r['reach']['right']['reachable']"
 
+# --- perturbation: reproducible per seed, different across seeds ---
+motion() { sed -n '/^MOTION/,$p' "$1"; }
+"$POISE" pose --set interest --object 0.5,1.3,0.7 -o "$T/i0.bvh" >/dev/null 2>&1 || fail "interest"
+"$POISE" pose --set interest --object 0.5,1.3,0.7 --perturb 0.2 --seed 7 -o "$T/i7a.bvh" >/dev/null 2>&1 || fail "perturb"
+"$POISE" pose --set interest --object 0.5,1.3,0.7 --perturb 0.2 --seed 7 -o "$T/i7b.bvh" >/dev/null 2>&1 || fail "perturb again"
+"$POISE" pose --set interest --object 0.5,1.3,0.7 --perturb 0.2 --seed 8 -o "$T/i8.bvh" >/dev/null 2>&1 || fail "perturb seed 8"
+cmp -s <(motion "$T/i7a.bvh") <(motion "$T/i7b.bvh") && ok || fail "same seed, same pose"
+cmp -s <(motion "$T/i7a.bvh") <(motion "$T/i8.bvh") && fail "other seed, same pose" || ok
+cmp -s <(motion "$T/i0.bvh") <(motion "$T/i7a.bvh") && fail "perturbation changed nothing" || ok
+
 # --- sets ---
 out=$("$POISE" sets) || fail "sets"
 for s in posture beauty-line recoil strong-recoil interest interest-c; do [[ "$out" == *"$s  ["* ]] || fail "sets lists $s"; done
