@@ -12,7 +12,11 @@
  *   sets x 21          every built-in set at 21 intensities over its range,
  *                      object at 8 positions around the body
  *   sets x 21, warm    the same, warm-started along each intensity sweep
- *   sets + one wrist   the sets row with a right-wrist target 0.55 m ahead */
+ *   sets + one wrist   the sets row with a right-wrist target 0.55 m ahead
+ *   sets + wrist, warm the same, warm-started along each intensity sweep
+ * Environment overrides for experiments: REL, ABS (optimizer tolerances), PAT
+ * (pattern move 0/1), SH (reach_shoulder_tol), ROUNDS (max_rounds), OBJ=1 (also
+ * print the mean objective). */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
@@ -108,6 +112,7 @@ int main(int argc, char **argv) {
     if (getenv("ABS")) base.opt.abs_tol = atof(getenv("ABS"));
     if (getenv("PAT")) base.opt.pattern_move = atoi(getenv("PAT"));
     if (getenv("SH")) base.reach_shoulder_tol = atof(getenv("SH"));
+    if (getenv("ROUNDS")) base.max_rounds = atoi(getenv("ROUNDS"));
     poise_shape_result res;
     row r = {0};
     printf("| case                 | solves | cpu med us | cpu p99 us | wall med | wall p99 | med "
@@ -153,7 +158,7 @@ int main(int argc, char **argv) {
     }
     print_row("two wrists + gaze", &r);
 
-    for (int pass = 0; pass < 3; pass++) {
+    for (int pass = 0; pass < 4; pass++) {
         for (int s = 0; s < poise_shape_set_builtin_count(); s++) {
             poise_shape_set set;
             poise_shape_set_builtin(poise_shape_set_builtin_name(s), &set, &err);
@@ -165,16 +170,18 @@ int main(int argc, char **argv) {
                     double i =
                         set.min_intensity + (set.max_intensity - set.min_intensity) * k / 20.0;
                     poise_shape_params q, b = base;
-                    if (pass == 2)
+                    if (pass >= 2)
                         b.reach[1].active = 1, b.reach[1].target = poise_v3(-0.3, 1.15, 0.55);
                     poise_shape_vector v;
                     poise_shape_set_eval(&set, i, &obj, b.feet, &v, &err);
                     poise_shape_vector_apply(&v, &b, &q);
-                    SOLVE(&r, &body, &q, pass == 1 ? &st : NULL, &res, &err);
+                    SOLVE(&r, &body, &q, pass == 1 || pass == 3 ? &st : NULL, &res, &err);
                 }
             }
         }
-        print_row(pass == 0 ? "sets x 21" : pass == 1 ? "sets x 21, warm" : "sets + one wrist", &r);
+        static const char *const names[4] = {"sets x 21", "sets x 21, warm", "sets + one wrist",
+                                             "sets + wrist, warm"};
+        print_row(names[pass], &r);
     }
     return 0;
 }
