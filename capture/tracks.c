@@ -123,7 +123,8 @@ static int parse_double_field(const char *s, double *out) {
     return 0;
 }
 
-static int parse_row(char *line, poise_track_row *r, const char *path, long ln, poise_error *err) {
+static int parse_row(char *line, int nfields, poise_track_row *r, const char *path, long ln,
+                     poise_error *err) {
     static const char *const names[NFIELDS] = {"frame", "camera", "tag_id", "x0", "y0", "x1",
                                                "y1",    "x2",     "y2",     "x3", "y3", "margin"};
     char *field[NFIELDS];
@@ -138,9 +139,9 @@ static int parse_row(char *line, poise_track_row *r, const char *path, long ln, 
         *comma = '\0';
         s = comma + 1;
     }
-    if (n != NFIELDS)
-        return poise_error_set(err, "%s:%ld: expected %d fields (%s), found %d", path, ln, NFIELDS,
-                               HEADER, n);
+    if (n != nfields)
+        return poise_error_set(err, "%s:%ld: expected %d fields as in the header (%s%s), found %d",
+                               path, ln, nfields, HEADER, nfields > NFIELDS ? ",..." : "", n);
     int bad = -1;
     if (parse_int_field(field[0], 0, INT_MAX, &r->frame))
         bad = 0;
@@ -166,7 +167,7 @@ int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
     if (!fp) return poise_error_set(err, "%s: cannot open: %s", path, strerror(errno));
     char line[MAX_LINE];
     long ln = 0;
-    int have_header = 0, rc = 0, max_frame = -1, max_camera = -1;
+    int have_header = 0, nfields = NFIELDS, rc = 0, max_frame = -1, max_camera = -1;
     while (fgets(line, sizeof line, fp)) {
         ln++;
         size_t len = strlen(line);
@@ -183,16 +184,21 @@ int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
             continue;
         }
         if (!have_header) {
-            if (strcmp(s, HEADER)) {
+            /* Extra columns after margin (a truth file's "visible") are allowed and
+             * ignored. */
+            size_t hl = strlen(HEADER);
+            if (strncmp(s, HEADER, hl) || (s[hl] != '\0' && s[hl] != ',')) {
                 rc =
                     poise_error_set(err, "%s:%ld: expected the header line '%s'", path, ln, HEADER);
                 break;
             }
+            for (const char *q = s + hl; *q; q++)
+                nfields += *q == ',';
             have_header = 1;
             continue;
         }
         poise_track_row r;
-        if ((rc = parse_row(s, &r, path, ln, err))) break;
+        if ((rc = parse_row(s, nfields, &r, path, ln, err))) break;
         if ((rc = poise_tracks_push(t, &r, err))) break;
         if (r.frame > max_frame) max_frame = r.frame;
         if (r.camera > max_camera) max_camera = r.camera;

@@ -13,7 +13,8 @@
  * frame: 0-based frame index in the video (or image index for stills); camera:
  * 0-based index in the rig's camera order; margin: the detector's decision margin.
  * Lines starting with '#' are comments; "# key: value" comments before the header
- * are metadata (family, cameras, frames), all optional on reading. Rows are sorted
+ * are metadata (family, cameras, frames), all optional on reading. Extra columns
+ * after margin (named in the header, e.g. a truth file's "visible") are ignored. Rows are sorted
  * by (frame, camera, tag_id) when written. */
 #ifndef POISE_TRACKS_H
 #define POISE_TRACKS_H

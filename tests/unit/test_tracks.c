@@ -96,6 +96,8 @@ static void errors(void) {
     expect_error("bad_header.csv", "frame,cam,tag\n", ":1: expected the header");
     snprintf(buf, sizeof buf, "# c\n%s0,0,1,1,2,3,4,5,6,7,8,9\n0,0,1,1,2,3\n", H);
     expect_error("bad_fields.csv", buf, ":4: expected 12 fields");
+    snprintf(buf, sizeof buf, "%s0,0,1,1,2,3,4,5,6,7,8,9,10\n", H);
+    expect_error("bad_extra.csv", buf, ":2: expected 12 fields as in the header");
     snprintf(buf, sizeof buf, "%s0,0,1,1,2,3,4,5,nan,7,8,9\n", H);
     expect_error("bad_nan.csv", buf, ":2: field 9 (y2)");
     snprintf(buf, sizeof buf, "%s-1,0,1,1,2,3,4,5,6,7,8,9\n", H);
@@ -118,6 +120,13 @@ static void errors(void) {
     CHECK(poise_tracks_load(path, &t, &err) == 0, "crlf: %s", err.message);
     CHECK(t.count == 1 && t.nframes == 4 && t.ncameras == 2 && t.rows[0].corners[3][1] == 8.0,
           "inferred metadata");
+    poise_tracks_free(&t);
+
+    /* Extra named columns (a truth file's "visible") are read and ignored. */
+    path = write_text("ok_extra.csv", "frame,camera,tag_id,x0,y0,x1,y1,x2,y2,x3,y3,margin,"
+                                      "visible\n2,0,5,1,2,3,4,5,6,7,8,9,0.5\n");
+    CHECK(poise_tracks_load(path, &t, &err) == 0 && t.count == 1 && t.rows[0].margin == 9,
+          "extra column: %s", err.message);
     poise_tracks_free(&t);
 }
 
