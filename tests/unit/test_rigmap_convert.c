@@ -60,7 +60,7 @@ static void round_trip(const char *rel) {
     const char *base = strrchr(rel, '/') + 1;
     poise_clip orig, m, back;
     if (load(in, &orig)) return;
-    char m_path[4096], back_path[4096], args[8192];
+    char m_path[4096], back_path[4096], args[16384];
     snprintf(m_path, sizeof m_path, "%s/rt_m_%s", tmp, base);
     snprintf(back_path, sizeof back_path, "%s/rt_back_%s", tmp, base);
     snprintf(args, sizeof args, "'%s' -o '%s' --out-unit m", in, m_path);
