@@ -25,4 +25,6 @@ int cmd_pose(int argc, char **argv);
 int cmd_sets(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 
+int cmd_restyle(int argc, char **argv);
+
 #endif

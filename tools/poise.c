@@ -15,6 +15,7 @@ const poise_command poise_commands[] = {
     {"sets", cmd_sets, "list the shape sets: intensity range, what each drives, switches"},
     {"render", cmd_render, "preview a canonical clip: shaded figure, COM, support polygon (PNG/AVI)"},
     {"calibrate", cmd_calibrate, "camera intrinsics, extrinsics and floor frame from board videos"},
+    {"restyle", cmd_restyle, "restyle a clip: shape sets, balance shifts, reach and gaze over time"},
     {NULL, NULL, NULL},
 };
 
