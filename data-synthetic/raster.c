@@ -64,6 +64,12 @@ void raster_triangle(raster_target *t, const raster_vert vin[3], const raster_ma
     int x0 = minx < 0 ? 0 : (int)ceil(minx), x1 = maxx > t->w - 1 ? t->w - 1 : (int)floor(maxx);
     int y0 = miny < 0 ? 0 : (int)ceil(miny), y1 = maxy > t->h - 1 ? t->h - 1 : (int)floor(maxy);
     if (x0 > x1 || y0 > y1) return;
+    if (t->id && m->id) {
+        if (x0 < t->id_x0) t->id_x0 = x0;
+        if (y0 < t->id_y0) t->id_y0 = y0;
+        if (x1 > t->id_x1) t->id_x1 = x1;
+        if (y1 > t->id_y1) t->id_y1 = y1;
+    }
 
     /* Edge i runs from v[i] to v[i+1]; inside: E > 0, or E == 0 on "owned" edges. */
     double A[3], B[3], C[3];

@@ -13,6 +13,9 @@ typedef struct raster_target {
     uint8_t *color; /* w * h * channels */
     float *invz;    /* w * h, 0 = empty (infinitely far) */
     uint16_t *id;   /* w * h, tag index + 1 of the winning sample, 0 = none */
+    /* Bounding box of the triangles drawn with a non-zero id (raster_triangle grows it;
+     * empty when id_x0 > id_x1): the caller scans and clears only this region. */
+    int id_x0, id_y0, id_x1, id_y1;
 } raster_target;
 
 /* A projected vertex: buffer position, 1/z, and attributes. For perspective-correct

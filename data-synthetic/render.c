@@ -209,8 +209,10 @@ void poise_renderer_destroy(poise_renderer *r) {
     if (!r) return;
     free_meshes(r);
     free(r->bitmaps);
-    for (int i = 0; i < CAM_CACHE; i++)
-        free(r->cache[i].grid), free(r->cache[i].background);
+    for (int i = 0; i < CAM_CACHE; i++) {
+        free(r->cache[i].grid), free(r->cache[i].background), free(r->cache[i].inside);
+    }
+    free(r->small);
     free(r->tgt.color);
     free(r->tgt.invz);
     free(r->idbuf);
@@ -360,7 +362,7 @@ static int prepare_camera(poise_renderer *r, const poise_camera *cam, poise_erro
         free(r->tgt.color), free(r->tgt.invz), free(r->idbuf);
         r->tgt.color = malloc(ns * r->opt.channels);
         r->tgt.invz = malloc(ns * sizeof(float));
-        r->idbuf = malloc(ns * sizeof(uint16_t));
+        r->idbuf = calloc(ns, sizeof(uint16_t)); /* kept zero between frames (count_ids) */
         r->tgt_cap = ns;
         if (!r->tgt.color || !r->tgt.invz || !r->idbuf) {
             free(r->tgt.color), free(r->tgt.invz), free(r->idbuf);
@@ -594,11 +596,28 @@ static void draw_overlays(const draw_ctx *d, const poise_camera *cam,
 
 /* ---- resolve: lens warp + box filter into the accumulator, tag sample counts ---- */
 
-static void resolve(poise_renderer *r, const poise_camera *cam, int count_ids) {
+/* Counts, per tag, the ideal samples it won that land inside the output image (all of
+ * them without a lens: there is no margin), over the id bounding box, and clears that
+ * region so the id buffer is zero for the next frame. */
+static void count_ids(poise_renderer *r) {
+    raster_target *t = &r->tgt;
+    if (t->id_x0 > t->id_x1) return;
+    const uint8_t *inside = r->cc->gw ? r->cc->inside : NULL;
+    for (int y = t->id_y0; y <= t->id_y1; y++) {
+        uint16_t *id = r->idbuf + (long)y * t->w;
+        const uint8_t *in = inside ? inside + (long)y * t->w : NULL;
+        for (int x = t->id_x0; x <= t->id_x1; x++)
+            if (id[x]) {
+                if (!in || in[x]) r->counts[id[x] - 1]++;
+                id[x] = 0;
+            }
+    }
+}
+
+static void resolve(poise_renderer *r, const poise_camera *cam) {
     const int N = r->opt.supersample, W = cam->width, H = cam->height, C = r->opt.channels;
     const int bw = r->bw, bh = r->bh;
     const uint8_t *col = r->tgt.color;
-    const uint16_t *ids = r->idbuf;
     float *acc = r->accum;
     const float inv = 1.0f / (N * N);
     if (!r->cc->gw && C == 1) {
@@ -614,11 +633,6 @@ static void resolve(poise_renderer *r, const poise_camera *cam, int count_ids) {
                         sum += c[i];
                     a[u] += sum * inv;
                 }
-                if (count_ids) {
-                    const uint16_t *id = ids + row;
-                    for (int x = 0; x < W * N; x++)
-                        if (id[x]) r->counts[id[x] - 1]++;
-                }
             }
         }
         return;
@@ -633,7 +647,6 @@ static void resolve(poise_renderer *r, const poise_camera *cam, int count_ids) {
                         const uint8_t *c = col + (row + i) * C;
                         for (int k = 0; k < C; k++)
                             sum[k] += c[k];
-                        if (count_ids && ids[row + i]) r->counts[ids[row + i] - 1]++;
                     }
                 }
                 float *a = acc + ((long)v * W + u) * C;
@@ -648,20 +661,33 @@ static void resolve(poise_renderer *r, const poise_camera *cam, int count_ids) {
     const cam_cache *e = r->cc;
     const int sw = bw / N, sh = bh / N;
     float *small = r->small;
-    for (int Y = 0; Y < sh; Y++)
-        for (int X = 0; X < sw; X++)
-            for (int k = 0; k < C; k++) {
-                int sum = 0;
-                for (int j = 0; j < N; j++) {
-                    const uint8_t *c = col + ((long)(Y * N + j) * bw + (long)X * N) * C + k;
+    if (C == 1) {
+        for (int Y = 0; Y < sh; Y++) {
+            float *out = small + (long)Y * sw;
+            for (int X = 0; X < sw; X++)
+                out[X] = 0;
+            for (int j = 0; j < N; j++) {
+                const uint8_t *c = col + (long)(Y * N + j) * bw;
+                for (int X = 0; X < sw; X++, c += N) {
+                    int sum = 0;
                     for (int i = 0; i < N; i++)
-                        sum += c[i * C];
+                        sum += c[i];
+                    out[X] += sum * inv;
                 }
-                small[((long)Y * sw + X) * C + k] = sum * inv;
             }
-    if (count_ids) {
-        for (long i = 0; i < (long)bw * bh; i++)
-            if (ids[i] && e->inside[i]) r->counts[ids[i] - 1]++;
+        }
+    } else {
+        for (int Y = 0; Y < sh; Y++)
+            for (int X = 0; X < sw; X++)
+                for (int k = 0; k < C; k++) {
+                    int sum = 0;
+                    for (int j = 0; j < N; j++) {
+                        const uint8_t *c = col + ((long)(Y * N + j) * bw + (long)X * N) * C + k;
+                        for (int i = 0; i < N; i++)
+                            sum += c[i * C];
+                    }
+                    small[((long)Y * sw + X) * C + k] = sum * inv;
+                }
     }
     double *rowx = r->rowbuf, *rowy = r->rowbuf + e->gw;
     for (int v = 0; v < H; v++) {
@@ -725,7 +751,7 @@ static inline uint64_t splitmix64(uint64_t x) {
 /* Approximately standard normal (Irwin-Hall sum of four 16-bit uniforms), a pure
  * function of (seed, index). */
 static inline float noise_at(uint64_t seed, uint64_t index) {
-    uint64_t h = splitmix64(seed ^ splitmix64(index));
+    uint64_t h = splitmix64(seed + index * 0xD1B54A32D192ED03ull);
     double s = (double)(h & 0xFFFF) + (double)((h >> 16) & 0xFFFF) + (double)((h >> 32) & 0xFFFF) +
                (double)(h >> 48);
     /* mean 2 * 65535, variance 4 * (65536^2 - 1) / 12 */
@@ -800,7 +826,7 @@ int poise_render_frame(poise_renderer *r, const poise_camera *cam,
         memcpy(r->tgt.color, r->cc->background, ns * C);
         memset(r->tgt.invz, 0, ns * sizeof(float));
         r->tgt.id = ids ? r->idbuf : NULL;
-        if (ids) memset(r->idbuf, 0, ns * sizeof(uint16_t));
+        r->tgt.id_x0 = r->tgt.id_y0 = INT32_MAX, r->tgt.id_x1 = r->tgt.id_y1 = -1;
         if (r->opt.floor) draw_floor(&d, cam);
         poise_fk fk;
         if (sf->body) {
@@ -811,12 +837,14 @@ int poise_render_frame(poise_renderer *r, const poise_camera *cam,
         if (s == centre && sf->body) centre_fk = fk;
         draw_tags(&d, cam, sf, sf->body ? &fk : NULL, ids);
         draw_overlays(&d, cam, sf);
-        resolve(r, cam, ids);
+        resolve(r, cam);
+        if (ids) count_ids(r);
     }
     const float scale = (float)(r->opt.gain / nsub), sigma = (float)r->opt.noise_sigma;
+    const uint64_t seed_mix = splitmix64(seed); /* decorrelates nearby seeds */
     for (long i = 0; i < npix; i++) {
         float v = r->accum[i] * scale;
-        if (sigma > 0) v += sigma * noise_at(seed, (uint64_t)i);
+        if (sigma > 0) v += sigma * noise_at(seed_mix, (uint64_t)i);
         pixels[i] = v <= 0 ? 0 : v >= 255 ? 255 : (uint8_t)(v + 0.5f);
     }
     if (visible) {
