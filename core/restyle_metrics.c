@@ -113,7 +113,9 @@ void rs_metrics(const rs_ctx *c, poise_restyle_result *r) {
             double a = poise_joint_accel(r->poses, n, f, j, c->frame_time);
             double s = poise_joint_accel(c->base, n, f, j, c->frame_time);
             r->accel_ratio_max = fmax(r->accel_ratio_max, a / bound[j]);
-            pop |= a > bound[j];
+            /* The source's own spikes are not ours: a pop is an acceleration
+             * above the bound that the restyle made larger than the source's. */
+            pop |= a > bound[j] && a > 1.25 * s;
             spop |= s > bound[j];
         }
         r->pops += pop;

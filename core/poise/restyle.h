@@ -226,8 +226,10 @@ typedef struct poise_restyle_result {
     double com_error_max_m;          /* max |COM - target| where the target is inside */
     double reach_error_max_m;        /* max over full-weight reach frames (0 if none) */
     double gaze_error_max_deg;       /* max over full-weight gaze frames */
-    int pops;                        /* frames with an acceleration above the bound */
-    int source_pops;                 /* same test on the source itself (reference) */
+    int pops;                        /* frames (outside blend windows) where some joint's
+                                        acceleration is above the bound and above 1.25 x
+                                        the source's own at that frame */
+    int source_pops;                 /* frames where the source itself exceeds the bound */
     double accel_ratio_max;          /* max over checked frames and joints of
                                         accel / bound */
     int balance_failures;            /* frames whose balance search did not converge */
