@@ -302,34 +302,44 @@ static int build_cache(const poise_renderer *r, const poise_camera *cam, cam_cac
             }
         e->inside = malloc((size_t)e->bw * e->bh);
         if (!e->inside) return poise_error_set(err, "render: out of memory");
-        for (int y = 0; y < e->bh; y++)
-            for (int x = 0; x < e->bw; x++) {
-                poise_vec2 xn = {((x + 0.5) / N - 0.5 - e->mx0 - cam->cx) / cam->fx,
-                                 ((y + 0.5) / N - 0.5 - e->my0 - cam->cy) / cam->fy};
+        /* Per ideal pixel (N x N samples share it): the mask only matters within a pixel of
+         * the image border. */
+        for (int Y = 0; Y < e->bh / N; Y++)
+            for (int X = 0; X < e->bw / N; X++) {
+                poise_vec2 xn = {(X - e->mx0 - cam->cx) / cam->fx,
+                                 (Y - e->my0 - cam->cy) / cam->fy};
                 poise_vec2 p =
                     poise_camera_distorted_to_pixel(cam, poise_camera_distort(cam, xn, NULL));
-                e->inside[(size_t)y * e->bw + x] =
-                    p.x >= -0.5 && p.x < W - 0.5 && p.y >= -0.5 && p.y < H - 0.5;
+                uint8_t in = p.x >= -0.5 && p.x < W - 0.5 && p.y >= -0.5 && p.y < H - 0.5;
+                for (int j = 0; j < N; j++)
+                    memset(e->inside + (size_t)(Y * N + j) * e->bw + (size_t)X * N, in, N);
             }
     }
     size_t ns = (size_t)e->bw * e->bh;
     e->background = malloc(ns * C);
     if (!e->background) return poise_error_set(err, "render: out of memory");
-    /* Background by view direction (world), per ideal sample. */
+    /* Background by view direction (world), per ideal pixel (N x N samples share it: it is
+     * smooth, and this is 1/N^2 of the atan2 calls). */
     poise_mat3 Rt = poise_mat3_transpose(cam->R);
-    for (int y = 0; y < e->bh; y++)
-        for (int x = 0; x < e->bw; x++) {
-            double u = (x + 0.5) / N - 0.5 - e->mx0, v = (y + 0.5) / N - 0.5 - e->my0;
+    for (int Y = 0; Y < e->bh / N; Y++)
+        for (int X = 0; X < e->bw / N; X++) {
+            double u = X - e->mx0, v = Y - e->my0;
             poise_vec3 d =
                 poise_mat3_apply(Rt, poise_v3((u - cam->cx) / cam->fx, (v - cam->cy) / cam->fy, 1));
             float rgb[3];
             background_colour(r, d, rgb);
-            uint8_t *dst = e->background + ((size_t)y * e->bw + x) * C;
+            uint8_t px[3];
             if (C == 1)
-                dst[0] = (uint8_t)(0.299f * rgb[0] + 0.587f * rgb[1] + 0.114f * rgb[2] + 0.5f);
+                px[0] = (uint8_t)(0.299f * rgb[0] + 0.587f * rgb[1] + 0.114f * rgb[2] + 0.5f);
             else
                 for (int c = 0; c < 3; c++)
-                    dst[c] = (uint8_t)(rgb[c] + 0.5f);
+                    px[c] = (uint8_t)(rgb[c] + 0.5f);
+            for (int j = 0; j < N; j++) {
+                uint8_t *dst = e->background + ((size_t)(Y * N + j) * e->bw + (size_t)X * N) * C;
+                for (int i = 0; i < N; i++)
+                    for (int c = 0; c < C; c++)
+                        dst[i * C + c] = px[c];
+            }
         }
     e->cam = *cam;
     e->valid = 1;
