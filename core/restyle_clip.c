@@ -35,6 +35,17 @@ int poise_restyle_canonical_read(const poise_clip *clip, const int *map, poise_b
         double h = pass ? poise_body_rest_height(&tmp) : 1.7;
         if (poise_body_init(&tmp, h, err))
             return poise_error_prefix(err, "canonical clip: rest height");
+        /* The foot's monitor points (support polygon) scale with its length, as
+         * the fit's body does (poise_body_set_length). */
+        for (int side = 0; pass && side < 2; side++) {
+            int k = map[POISE_JOINT_COUNT + (side ? POISE_END_TOE_R : POISE_END_TOE_L)];
+            if (k < 0) continue;
+            const double *o = clip->joints[k].offset;
+            double len = s * sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+            if (len > 1e-3 &&
+                poise_body_set_length(&tmp, side ? POISE_BONE_FOOT_R : POISE_BONE_FOOT_L, len, err))
+                return poise_error_prefix(err, "canonical clip: foot");
+        }
         for (int j = 0; j < POISE_JOINT_COUNT; j++) {
             const double *o = clip->joints[map[j]].offset;
             tmp.offset[j] = poise_v3(o[0] * s, o[1] * s, o[2] * s);
