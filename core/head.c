@@ -45,7 +45,8 @@ static int set_joint_clamped(poise_pose *pose, int joint, poise_quat q) {
 }
 
 /* Forward axis turned from f0 toward d by the fraction w of the angle between
- * them (great circle); about `up` when they are opposite. */
+ * them (great circle); about `up` when they are opposite (only for the report:
+ * the aimed direction is never opposite f0, see aim_direction). */
 static poise_vec3 blend_direction(poise_vec3 f0, poise_vec3 d, double w, poise_vec3 up) {
     poise_vec3 k = poise_v3_cross(f0, d);
     double s = poise_v3_norm(k), th = atan2(s, poise_v3_dot(f0, d));
@@ -69,6 +70,83 @@ static poise_quat upright_frame(poise_vec3 z, poise_vec3 up0, poise_quat O0) {
     return poise_mat3_to_quat(R);
 }
 
+/* The look-around range, measured in the rest head frame: yaw (about its +Y,
+ * + toward its +X) up to yaw_hi to the left and yaw_lo (< 0) to the right,
+ * elevation (+ up) within [elev_lo, elev_hi]. */
+typedef struct reach_cone {
+    double yaw_lo, yaw_hi, elev_lo, elev_hi;
+} reach_cone;
+
+/* Largest turn t >= 0 (in the direction sign) that the neck (share s of it) and
+ * the head (the rest) can add to their rest angles n0, h0 on one axis. */
+static double capacity(double s, double n0, double nlim, double h0, double hlim, double sign) {
+    double c = 1e300;
+    if (s > 0) c = fmin(c, sign * (nlim - n0) / s);
+    if (s < 1) c = fmin(c, sign * (hlim - h0) / (1 - s));
+    return c > 0 ? c : 0;
+}
+
+/* Pure yaw and pure pitch split as neck share s / head 1 - s and added to the
+ * rest neck/head angles reach the limits at these turns (an estimate for mixed
+ * turns: the final clamp is kept as a guard). Capped so that a return zone
+ * remains behind the head (yaw) and around the rest up/down axis (pitch). */
+static reach_cone look_range(const poise_pose *pose, double s) {
+    double nlo, nhi, hlo, hhi;
+    const double *a = pose->angle;
+    double ny = a[POISE_DOF_NECK_Y - 6], hy = a[POISE_DOF_HEAD_Y - 6];
+    double nx = a[POISE_DOF_NECK_X - 6], hx = a[POISE_DOF_HEAD_X - 6];
+    reach_cone c;
+    const double yaw_cap = 150 * POISE_DEG, elev_cap = 60 * POISE_DEG;
+    poise_dof_limits(POISE_DOF_NECK_Y, &nlo, &nhi);
+    poise_dof_limits(POISE_DOF_HEAD_Y, &hlo, &hhi);
+    c.yaw_hi = fmin(yaw_cap, capacity(s, ny, nhi, hy, hhi, 1));
+    c.yaw_lo = -fmin(yaw_cap, capacity(s, ny, nlo, hy, hlo, -1));
+    /* Looking up is -X (positive X flexes forward). */
+    poise_dof_limits(POISE_DOF_NECK_X, &nlo, &nhi);
+    poise_dof_limits(POISE_DOF_HEAD_X, &hlo, &hhi);
+    c.elev_hi = fmin(elev_cap, capacity(s, nx, nlo, hx, hlo, -1));
+    c.elev_lo = -fmin(elev_cap, capacity(s, nx, nhi, hx, hhi, 1));
+    return c;
+}
+
+/* Yaw actually aimed for a requested yaw a in (-pi, pi]: a itself within
+ * [lo, hi]; over the sector behind the head, from hi round to lo, it swings
+ * from one limit to the other, so the aim is a continuous function of the
+ * point all the way round instead of flipping from one shoulder to the other.
+ * The swing is a cubic in the angle t across the sector, halfway between linear
+ * and smoothstep: it leaves the limits at half the mean rate (a hard turn-back
+ * would be abrupt) and peaks at 1.25 times it (smoothstep's 1.5 would make the
+ * DOF steps of a sweep larger). */
+static double yaw_aimed(double a, double lo, double hi) {
+    if (a >= lo && a <= hi) return a;
+    double t = (a > hi ? a - hi : a + 2 * POISE_PI - hi) / (2 * POISE_PI - hi + lo);
+    return hi + (lo - hi) * (t + 0.5 * t * (1 - t) * (2 * t - 1));
+}
+
+/* The direction the look-at aims for, given the unit direction d to the point
+ * (world): d itself when it is within the look-around range (exact aim);
+ * otherwise the nearby direction in range, continuous in d (yaw pulled in as
+ * above; elevation clamped, and toward the rest up/down axis the yaw fades to
+ * 0 so nothing depends on the ill-defined azimuth there). Never opposite the
+ * rest forward axis and never along the rest up axis, so the great-circle
+ * blend and the upright frame are continuous too. *pulled = 1 when changed. */
+static poise_vec3 aim_direction(poise_quat O0, poise_vec3 d, const reach_cone *c, int *pulled) {
+    poise_vec3 l = poise_quat_rotate(poise_quat_conj(O0), d);
+    double yaw = atan2(l.x, l.z), elev = atan2(l.y, hypot(l.x, l.z));
+    double y2 = yaw_aimed(yaw, c->yaw_lo, c->yaw_hi), e2 = elev;
+    if (elev > c->elev_hi) {
+        e2 = c->elev_hi;
+        y2 *= 1 - (elev - c->elev_hi) / (0.5 * POISE_PI - c->elev_hi);
+    } else if (elev < c->elev_lo) {
+        e2 = c->elev_lo;
+        y2 *= 1 - (c->elev_lo - elev) / (0.5 * POISE_PI + c->elev_lo);
+    }
+    *pulled = y2 != yaw || e2 != elev;
+    if (!*pulled) return d;
+    poise_vec3 l2 = poise_v3(cos(e2) * sin(y2), sin(e2), cos(e2) * cos(y2));
+    return poise_quat_rotate(O0, l2);
+}
+
 void poise_head_look_at(const poise_body *b, const poise_xform *chest, poise_vec3 point, double w,
                         const poise_head_options *opt, poise_pose *pose, poise_head_result *res) {
     double share = opt ? opt->neck_share : 0.4;
@@ -90,8 +168,11 @@ void poise_head_look_at(const poise_body *b, const poise_xform *chest, poise_vec
         }
         return;
     }
+    const reach_cone cone = look_range(pose, share);
+    int pulled;
     /* Pass 1: the aimed head from the rest head position, shared out to the neck. */
-    poise_vec3 dw = blend_direction(f0, poise_v3_normalize(to), w, up0);
+    poise_vec3 aim = aim_direction(O0, poise_v3_normalize(to), &cone, &pulled);
+    poise_vec3 dw = blend_direction(f0, aim, w, up0);
     poise_quat Ow = upright_frame(dw, up0, O0);
     poise_quat D = poise_quat_mul(Ow, poise_quat_conj(O0));
     poise_quat Nw = poise_quat_mul(poise_quat_slerp(poise_quat_identity(), D, share), Nw0);
@@ -104,7 +185,8 @@ void poise_head_look_at(const poise_body *b, const poise_xform *chest, poise_vec
     to = poise_v3_sub(point, Hp);
     if (poise_v3_norm(to) < 1e-9) to = poise_v3_sub(point, poise_v3_madd(Hp, f0, -1e-3));
     poise_vec3 d = poise_v3_normalize(to);
-    dw = blend_direction(f0, d, w, up0);
+    aim = aim_direction(O0, d, &cone, &pulled);
+    dw = blend_direction(f0, aim, w, up0);
     Ow = upright_frame(dw, up0, O0);
     r.clamped += set_joint_clamped(pose, POISE_HEAD, poise_quat_mul(poise_quat_conj(Nw), Ow));
     if (res) {
@@ -112,7 +194,9 @@ void poise_head_look_at(const poise_body *b, const poise_xform *chest, poise_vec
         poise_vec3 fa = poise_quat_rotate(O, poise_v3(0, 0, 1));
         r.rest_angle = vec_angle(f0, d);
         r.gaze_error = vec_angle(fa, d);
-        r.limit_error = vec_angle(fa, dw);
+        r.out_of_range = pulled;
+        /* Requested: w of the way along the great circle to d itself. */
+        r.limit_error = pulled ? vec_angle(fa, blend_direction(f0, d, w, up0)) : vec_angle(fa, dw);
         *res = r;
     }
 }

@@ -40,9 +40,6 @@ typedef struct solver {
     poise_head_result head;
     poise_lb_result lbres;
     int pose_evals, obj_evals, balance_evals;
-    /* Gaze hold (see hold_gaze): neck and head angles frozen during balance. */
-    int hold_head, gaze_held;
-    double head_angles[6];
     /* Linear balance prediction for the reach rounds (see predict_setup). */
     int predict;
     double amp0[POISE_AMP_COUNT];
@@ -102,9 +99,7 @@ static poise_vec3 eval_full(solver *s, const double offset[2]) {
         else
             poise_arm_solve_free(s->body, side, collar, &p->arm[side], &s->pose, &s->arm[side]);
     }
-    if (s->hold_head)
-        memcpy(&s->pose.angle[POISE_DOF_NECK_X - 6], s->head_angles, sizeof s->head_angles);
-    else if (p->gaze_active)
+    if (p->gaze_active)
         poise_head_look_at(s->body, &s->fk.joint[POISE_CHEST], p->gaze_point, p->head_weight,
                            &p->head, &s->pose, &s->head);
     poise_fk_compute(s->body, &s->pose, &s->fk);
@@ -122,24 +117,11 @@ static int balance_cb(void *user, const double offset[2], poise_vec2 *com_xz, po
 }
 
 /* Exact balance at the current amplitudes (warm from *bs). The last evaluation
- * is at the returned offsets, so s->pose is the balanced pose.
- *
- * Gaze hold: a look-at can make the COM a discontinuous function of the offsets
- * (a gaze point nearly behind the head: the head's turn flips side as the chest
- * moves by a hair), which stalls the search. Then the neck and head angles of
- * the closest pose are frozen and the search runs again: the COM lands exactly,
- * and the gaze aims from a chest a few millimetres from where it was computed
- * (the result's gaze_error reports the achieved aim). */
+ * is at the returned offsets, so s->pose is the balanced pose. (The look-at is
+ * continuous in the chest frame, gaze points behind the head included, so the
+ * COM is a continuous function of the offsets.) */
 static int balance(solver *s, poise_balance_state *bs, poise_balance_result *br, poise_error *err) {
-    int rc = poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
-    if (rc && s->p->gaze_active && !s->hold_head) {
-        memcpy(s->head_angles, &s->pose.angle[POISE_DOF_NECK_X - 6], sizeof s->head_angles);
-        s->hold_head = 1;
-        rc = poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
-        s->gaze_held = 1;
-        s->hold_head = 0;
-    }
-    return rc;
+    return poise_balance_search(&s->p->balance_opt, s->target, balance_cb, s, bs, br, err);
 }
 
 static void shoulders(solver *s, const double *amp, poise_vec3 out[2]);
@@ -331,7 +313,6 @@ static void fill_result(solver *s, poise_shape_result *r) {
         poise_vec3 d = poise_v3_normalize(poise_v3_sub(p->gaze_point, h->pos));
         r->gaze_error = atan2(poise_v3_norm(poise_v3_cross(f, d)), poise_v3_dot(f, d));
     }
-    r->gaze_held = s->gaze_held;
     {
         poise_pose scratch = s->pose; /* same offsets: the same lower body, with its record */
         s->lb.ankle_offset_x = s->offset[0], s->lb.ankle_offset_z = s->offset[1];

@@ -205,8 +205,9 @@ static int write_report(const char *path, const poise_shape_params *p, const poi
         o, "reach", json_pack("{s:o,s:o}", "left", reach_json(r, 0), "right", reach_json(r, 1)));
     json_object_set_new(o, "gaze",
                         r->gaze_active
-                            ? json_pack("{s:o,s:f,s:f}", "point", v3(p->gaze_point), "weight",
-                                        p->head_weight, "error_deg", r->gaze_error / POISE_DEG)
+                            ? json_pack("{s:o,s:f,s:f,s:b}", "point", v3(p->gaze_point), "weight",
+                                        p->head_weight, "error_deg", r->gaze_error / POISE_DEG,
+                                        "out_of_range", r->head.out_of_range)
                             : json_null());
     json_object_set_new(o, "iterations", json_integer(r->iterations));
     json_object_set_new(o, "rounds", json_integer(r->rounds));

@@ -15,8 +15,23 @@
  * Split: the world rotation from rest to the aimed head is shared between
  * the neck (neck_share of it, by slerp) and the head (the rest); the head part
  * is then recomputed from where the neck actually put the head joint, so the
- * aim is exact even though turning the neck moves the head. Both are clamped
- * to poise_dof_limits; the remaining error is reported. */
+ * aim is exact even though turning the neck moves the head.
+ *
+ * Look-around range: measured in the rest head frame, the yaw (about its +Y)
+ * and elevation that the neck and head can add to their rest angles with this
+ * split before a Y or X limit is hit (116.7 deg of yaw each way from a
+ * straight neck with the default split; elevation capped at 60 deg). A point
+ * within the range is aimed at as above. A point outside is pulled into the
+ * range continuously: over the sector behind the head the aimed yaw swings
+ * from one limit to the other (straight behind: the middle of the range),
+ * past the elevation limit the elevation is clamped and the yaw fades to 0
+ * toward the rest up/down axis. So the neck and head angles are continuous
+ * functions of the gaze point and of the rest frame all the way round (no
+ * flip from one shoulder to the other, which would make the body's COM jump
+ * under a balance search): a sweep of the point round the body in 1 deg steps
+ * moves no neck/head DOF by more than about 3 deg per step (test_head). Both
+ * joints are still clamped to poise_dof_limits as a guard (mixed yaw + pitch
+ * near the range's corner); the remaining error is reported. */
 #ifndef POISE_HEAD_H
 #define POISE_HEAD_H
 
@@ -40,8 +55,12 @@ typedef struct poise_head_result {
                            gaze direction, rad: (1 - w) * rest_angle when no
                            limit was hit */
     double limit_error; /* angle between the achieved and the requested
-                           (w-blended) forward axis, rad: 0 unless clamped */
+                           (w-blended) forward axis, rad: 0 unless clamped or
+                           out of range */
     int clamped;        /* number of neck/head DOFs clamped to their limits */
+    int out_of_range;   /* 1: the point is outside the look-around range and the
+                           aim was pulled into it (gaze_error then exceeds
+                           (1 - w) * rest_angle) */
 } poise_head_result;
 
 /* chest = world frame of the chest joint (the neck's parent) for the current

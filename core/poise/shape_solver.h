@@ -198,8 +198,6 @@ typedef struct poise_shape_result {
     double gaze_error;   /* angle between head forward (+Z) and the direction to the
                             gaze point at the solution, rad; with head_weight < 1
                             it includes the eyes' share */
-    int gaze_held;       /* 1: balance needed the gaze-hold fallback (a gaze point
-                            nearly behind the head; see shape_solver.c) */
     double objective;    /* final objective (exact pose) */
     int iterations;      /* optimizer iterations, summed over reach rounds */
     int rounds;          /* reach rounds (0 without wrist targets) */

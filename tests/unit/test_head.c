@@ -1,8 +1,10 @@
 /* Head look-at: w = 1 aims the head's +Z exactly at the point (checked by full
  * FK), w = 0.5 turns it exactly half way (angle measure), w = 0 keeps the
  * torso's neck/head angles; no roll is added; the neck takes about its share;
- * a target behind the head hits the limits and the error is reported
- * correctly; a timing figure. */
+ * a target past the yaw range keeps the head near its limit, one straight
+ * behind is pulled back toward the rest and the error is reported correctly;
+ * a gaze point swept round the body moves the neck/head continuously; a timing
+ * figure. */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include <stdlib.h>
 #include <time.h>
@@ -112,30 +114,148 @@ static void test_weights(const poise_body *b) {
                n, worst1, fmax(worst_half, worst_half2), worst_roll, share_lo, share_hi, clamped);
 }
 
+/* Aim of the head's +Z from the rest pose at point, weight 1; returns the gaze
+ * error by FK and fills r. */
+static double look(const poise_body *b, poise_pose *p, poise_vec3 point, poise_head_result *r) {
+    poise_fk fk;
+    poise_fk_compute(b, p, &fk);
+    poise_xform chest = fk.joint[POISE_CHEST];
+    poise_head_look_at(b, &chest, point, 1.0, NULL, p, r);
+    poise_fk_compute(b, p, &fk);
+    poise_vec3 fa = poise_quat_rotate(fk.joint[POISE_HEAD].rot, poise_v3(0, 0, 1));
+    return vec_angle(fa, poise_v3_sub(point, fk.joint[POISE_HEAD].pos));
+}
+
 static void test_limits(const poise_body *b) {
     poise_pose p;
     poise_pose_rest(b, &p);
     poise_fk fk;
     poise_fk_compute(b, &p, &fk);
-    poise_xform chest = fk.joint[POISE_CHEST];
-    /* Straight behind the head: neck 60 + head 70 deg of yaw cannot turn 180. */
-    poise_vec3 point = poise_v3_add(fk.joint[POISE_HEAD].pos, poise_v3(0.2, 0, -2));
+    poise_vec3 H = fk.joint[POISE_HEAD].pos;
+    /* Neck 60 + head 70 deg of yaw, split 0.4 / 0.6: the head's 70 deg is reached
+     * at a 116.7 deg turn. 100 deg to the left is within range: exact. */
     poise_head_result r;
-    poise_head_look_at(b, &chest, point, 1.0, NULL, &p, &r);
-    poise_fk_compute(b, &p, &fk);
-    poise_vec3 fa = poise_quat_rotate(fk.joint[POISE_HEAD].rot, poise_v3(0, 0, 1));
-    double err = vec_angle(fa, poise_v3_sub(point, fk.joint[POISE_HEAD].pos));
-    CHECK(r.clamped > 0 && r.gaze_error > 0.5, "behind: clamped (%d), error %.2f rad", r.clamped,
+    double a = 100 * POISE_DEG;
+    double err = look(b, &p, poise_v3_madd(H, poise_v3(sin(a), 0, cos(a)), 2), &r);
+    CHECK(err < 1e-9 && !r.out_of_range && !r.clamped, "100 deg left: exact (%.3g rad)", err);
+    /* 125 deg: just past the range; the head has begun to swing back but is
+     * still near its limit (the yaw crosses the back sector smoothly). */
+    poise_pose_rest(b, &p);
+    a = 125 * POISE_DEG;
+    err = look(b, &p, poise_v3_madd(H, poise_v3(sin(a), 0, cos(a)), 2), &r);
+    double head_y = p.angle[POISE_DOF_HEAD_Y - 6], hlo, hhi;
+    poise_dof_limits(POISE_DOF_HEAD_Y, &hlo, &hhi);
+    CHECK(r.out_of_range && head_y > hhi - 10 * POISE_DEG && head_y <= hhi,
+          "125 deg: out of range, head yaw %.1f deg within 10 deg of its %.0f deg limit",
+          head_y / POISE_DEG, hhi / POISE_DEG);
+    CHECK(fabs(err - r.gaze_error) < 1e-9, "reported error matches FK: %.6f vs %.6f", r.gaze_error,
+          err);
+    double err125 = err;
+    /* Straight behind the head (slightly to the left): neck 60 + head 70 deg of
+     * yaw cannot turn 180; the aim returns to near the rest forward. */
+    poise_pose_rest(b, &p);
+    poise_vec3 point = poise_v3_add(H, poise_v3(0.2, 0, -2));
+    err = look(b, &p, point, &r);
+    CHECK(r.out_of_range && r.gaze_error > 0.5, "behind: out of range, error %.2f rad",
           r.gaze_error);
     CHECK(fabs(err - r.gaze_error) < 1e-9, "reported error matches FK: %.6f vs %.6f", r.gaze_error,
           err);
+    CHECK(fabs(r.limit_error - r.gaze_error) < 1e-9,
+          "w = 1: the limit takes the whole remaining error (%.6f vs %.6f)", r.limit_error,
+          r.gaze_error);
     for (int d = POISE_DOF_NECK_X; d <= POISE_DOF_HEAD_Z; d++) {
         double lo, hi;
         poise_dof_limits(d, &lo, &hi);
         CHECK(p.angle[d - 6] >= lo && p.angle[d - 6] <= hi, "%s within limits", poise_dof_name(d));
     }
-    check_note("gaze point behind the head: %d DOFs clamped, remaining gaze error %.1f deg",
-               r.clamped, r.gaze_error / POISE_DEG);
+    check_note("gaze 125 deg to the left: head yaw %.1f deg (limit %.0f), error %.1f deg; straight "
+               "behind: %d DOFs clamped, head yaw %.1f deg, remaining error %.1f deg",
+               head_y / POISE_DEG, hhi / POISE_DEG, err125 / POISE_DEG, r.clamped,
+               p.angle[POISE_DOF_HEAD_Y - 6] / POISE_DEG, r.gaze_error / POISE_DEG);
+}
+
+/* Continuity: a gaze point swept round the body (360 deg in 1 deg steps, the
+ * last step back to the first) at heights from the shins to above the head and
+ * at two radii, for weights 1 and 0.6 and several torsos (rest, twisted, bent,
+ * tilted: the rest frame and the look-around range change). No neck/head DOF
+ * may move more than 3.5 deg between neighbouring points. Within the range a
+ * 1 deg step turns the neck about 0.4 deg and the head 0.6 deg; behind the
+ * head the yaw swings from one limit to the other over the remaining ~127 deg
+ * (at most 1.25 x 233 / 127 = 2.3 deg of turn per deg), and a Y rotation of a
+ * joint pitched by x moves its ZXY Euler Y by 1 / cos x times the turn (the
+ * rig's Euler order, up to 1.5 at the 60 deg elevation limit). The old
+ * look-at flipped from one shoulder to the other (140 deg in one step here). */
+typedef struct sweep_stats {
+    double worst, worst_in; /* largest DOF change per step: all, within range */
+    int steps, out, clamped;
+} sweep_stats;
+
+/* One circle of gaze points (radius round centre c at height y), weight w:
+ * returns the largest neck/head DOF change between neighbouring points. */
+static double sweep_circle(const poise_body *b, const poise_pose *base, const poise_xform *chest,
+                           poise_vec3 c, double y, double radius, double w, sweep_stats *st) {
+    double prev[6] = {0}, first[6] = {0}, worst = 0;
+    for (int deg = 0; deg <= 360; deg++) {
+        double a = deg * POISE_DEG;
+        poise_vec3 point = poise_v3(c.x + radius * sin(a), y, c.z + radius * cos(a));
+        poise_pose p = *base;
+        poise_head_result r;
+        poise_head_look_at(b, chest, point, w, NULL, &p, &r);
+        const double *cur = &p.angle[POISE_DOF_NECK_X - 6];
+        double jump = 0;
+        for (int k = 0; k < 6; k++) {
+            if (deg == 0) first[k] = cur[k];
+            jump = fmax(jump, fabs(cur[k] - prev[k]));
+            prev[k] = cur[k];
+        }
+        if (deg == 360) /* back to the start: the same angles */
+            for (int k = 0; k < 6; k++)
+                CHECK(fabs(cur[k] - first[k]) < 1e-9, "360 deg = 0 deg");
+        st->out += r.out_of_range;
+        st->clamped += r.clamped > 0;
+        if (deg == 0) continue;
+        st->steps++;
+        worst = fmax(worst, jump);
+        if (!r.out_of_range) st->worst_in = fmax(st->worst_in, jump);
+    }
+    st->worst = fmax(st->worst, worst);
+    return worst;
+}
+
+static void test_sweep(const poise_body *b) {
+    static const double heights[] = {0.3, 0.9, 1.45, 1.65, 2.0, 2.8};
+    static const double radii[] = {1.0, 0.35};
+    static const double weights[] = {1.0, 0.6};
+    sweep_stats st = {0};
+    for (int t = 0; t < 4; t++) {
+        poise_pose base;
+        poise_pose_rest(b, &base);
+        double *a = base.angle - 6; /* indexed by DOF */
+        if (t == 1)                 /* twisted left: the range is asymmetric */
+            a[POISE_DOF_NECK_Y] = a[POISE_DOF_HEAD_Y] = 0.15;
+        if (t == 2) /* hunched, head down */
+            a[POISE_DOF_CHEST_X] = 0.3, a[POISE_DOF_NECK_X] = 0.2, a[POISE_DOF_HEAD_X] = 0.15;
+        if (t == 3) { /* turned, tilted to the side, head back */
+            a[POISE_DOF_ABDOMEN_Z] = 0.15, a[POISE_DOF_NECK_Z] = -0.1, a[POISE_DOF_HEAD_X] = -0.2;
+            base.root_rot = poise_quat_about(1, 0.7);
+        }
+        poise_fk fk;
+        poise_fk_compute(b, &base, &fk);
+        for (size_t h = 0; h < sizeof heights / sizeof heights[0]; h++)
+            for (size_t ri = 0; ri < sizeof radii / sizeof radii[0]; ri++)
+                for (size_t wi = 0; wi < sizeof weights / sizeof weights[0]; wi++) {
+                    double jump =
+                        sweep_circle(b, &base, &fk.joint[POISE_CHEST], fk.joint[POISE_PELVIS].pos,
+                                     heights[h], radii[ri], weights[wi], &st);
+                    CHECK(jump <= 3.5 * POISE_DEG,
+                          "torso %d height %.2f radius %.2f w %.1f: %.2f deg jump", t, heights[h],
+                          radii[ri], weights[wi], jump / POISE_DEG);
+                }
+    }
+    check_note("gaze swept round the body: %d steps of 1 deg (4 torsos x 6 heights x 2 radii x 2 "
+               "weights): largest neck/head DOF change per step %.2f deg (%.2f deg within the "
+               "range); %d points out of range, %d with a DOF clamped",
+               st.steps, st.worst / POISE_DEG, st.worst_in / POISE_DEG, st.out, st.clamped);
 }
 
 static void bench(const poise_body *b) {
@@ -167,6 +287,7 @@ int main(void) {
     poise_body_init(&b, 1.75, NULL);
     test_weights(&b);
     test_limits(&b);
+    test_sweep(&b);
     bench(&b);
     return check_done();
 }

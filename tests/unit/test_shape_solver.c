@@ -214,6 +214,49 @@ static void recoil_interest(void) {
     }
 }
 
+/* Gaze at an object moving round behind the body (90..270 deg, 1 deg steps;
+ * 180 deg is the point (0, 1.2, -1) that used to stall the balance search when
+ * the look-at flipped from one shoulder to the other): every solve lands the COM
+ * within balance_tol with a few evaluations, and the neck/head move
+ * continuously from one step to the next. */
+static void gaze_behind(void) {
+    poise_error err;
+    const char *names[3] = {"interest-c", "interest", "strong-recoil"};
+    for (int n = 0; n < 3; n++) {
+        poise_shape_set set;
+        poise_shape_set_builtin(names[n], &set, &err);
+        double prev[6] = {0}, worst_jump = 0, worst_com = 0;
+        int max_evals = 0, failed = 0;
+        for (int deg = 90; deg <= 270; deg++) {
+            double a = deg * POISE_DEG;
+            poise_vec3 obj = poise_v3(sin(a), 1.2, cos(a));
+            poise_shape_params q;
+            poise_shape_result r;
+            if (solve_set(&set, 0.625, &obj, NULL, &q, NULL, &r, &err) || !r.balance_converged) {
+                failed++;
+                CHECK(0, "%s object at %d deg: %s (COM %.3g m off)", names[n], deg, err.message,
+                      r.com_error_m);
+                continue;
+            }
+            worst_com = fmax(worst_com, r.com_error_m);
+            max_evals = r.balance_evals > max_evals ? r.balance_evals : max_evals;
+            const double *cur = &r.pose.angle[POISE_DOF_NECK_X - 6];
+            for (int k = 0; k < 6; k++) {
+                if (deg > 90) worst_jump = fmax(worst_jump, fabs(cur[k] - prev[k]));
+                prev[k] = cur[k];
+            }
+        }
+        check_note("%s at 0.625, gaze object round the back in 1 deg steps: %d failed, COM error "
+                   "max %.2e m, balance evaluations max %d, neck/head change per step max %.2f "
+                   "deg",
+                   names[n], failed, worst_com, max_evals, worst_jump / POISE_DEG);
+        CHECK(max_evals <= 8, "%s: balance converges in a few evaluations (%d)", names[n],
+              max_evals);
+        CHECK(worst_jump <= 3 * POISE_DEG, "%s: neck/head continuous (%.2f deg per step)", names[n],
+              worst_jump / POISE_DEG);
+    }
+}
+
 static void beauty_line(void) {
     poise_error err;
     poise_shape_set set;
@@ -344,6 +387,7 @@ int main(void) {
     sweep_all_sets();
     posture_behaviour();
     recoil_interest();
+    gaze_behind();
     beauty_line();
     figure1_reach();
     bad_parameters();
