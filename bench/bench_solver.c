@@ -15,8 +15,8 @@
  *   sets + one wrist   the sets row with a right-wrist target 0.55 m ahead
  *   sets + wrist, warm the same, warm-started along each intensity sweep
  * Environment overrides for experiments: REL, ABS (optimizer tolerances), PAT
- * (pattern move 0/1), SH (reach_shoulder_tol), ROUNDS (max_rounds), OBJ=1 (also
- * print the mean objective). */
+ * (pattern move 0/1), POWELL (Powell direction update 0/1), SH (reach_shoulder_tol), ROUNDS
+ * (max_rounds), OBJ=1 (also print the mean objective). */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
@@ -111,6 +111,7 @@ int main(int argc, char **argv) {
     if (getenv("REL")) base.opt.rel_tol = atof(getenv("REL"));
     if (getenv("ABS")) base.opt.abs_tol = atof(getenv("ABS"));
     if (getenv("PAT")) base.opt.pattern_move = atoi(getenv("PAT"));
+    if (getenv("POWELL")) base.opt.powell = atoi(getenv("POWELL"));
     if (getenv("SH")) base.reach_shoulder_tol = atof(getenv("SH"));
     if (getenv("ROUNDS")) base.max_rounds = atoi(getenv("ROUNDS"));
     poise_shape_result res;

@@ -1,6 +1,7 @@
 /* Direction-set search along unit vectors with Brent line minimisation (paper
  * section 5.2; the method of Numerical Recipes ch. 10, written fresh with box
- * bounds and a zero-objective early exit). */
+ * bounds and a zero-objective early exit), optionally with Powell's direction
+ * update. */
 #include "poise/optimizer.h"
 
 #include <math.h>
@@ -19,6 +20,7 @@ void poise_optimizer_options_default(poise_optimizer_options *o) {
     o->max_iterations = 50;
     o->max_evaluations = 5000;
     o->pattern_move = 0;
+    o->powell = 0;
 }
 
 /* A line through x0 along dir (a unit vector for the coordinate lines, the
@@ -200,7 +202,19 @@ int poise_optimize(poise_objective_fn f, void *user, int n, double *x, const dou
         if (res) *res = r;
         return poise_error_set(err, "optimizer: objective is not finite at the start point");
     }
-    while (fx > opt->zero_tol) {
+    /* The direction set: the unit vectors of the free coordinates; with the
+     * Powell update, directions are replaced by net moves (kept unnormalised:
+     * a step of t = 1 along one repeats that move). */
+    double dirs[POISE_OPT_MAX_DIM][POISE_OPT_MAX_DIM];
+    int unit[POISE_OPT_MAX_DIM]; /* coordinate of a unit direction, -1 once replaced */
+    int m = 0;
+    for (int i = 0; i < n; i++) {
+        if (fixed && fixed[i]) continue;
+        memset(dirs[m], 0, sizeof dirs[m]);
+        dirs[m][i] = 1.0;
+        unit[m++] = i;
+    }
+    while (fx > opt->zero_tol && m > 0) {
         if (r.iterations >= opt->max_iterations) {
             r.stop = POISE_OPT_MAX_ITER;
             break;
@@ -213,40 +227,76 @@ int poise_optimize(poise_objective_fn f, void *user, int n, double *x, const dou
         r.iterations++;
         double x_start[POISE_OPT_MAX_DIM];
         memcpy(x_start, x, sizeof(double) * n);
-        for (int i = 0; i < n && fx > opt->zero_tol; i++) {
-            if (fixed && fixed[i]) continue;
-            double dir[POISE_OPT_MAX_DIM] = {0};
-            dir[i] = 1.0;
-            double s = step && step[i] > 0 ? step[i] : opt->initial_step;
-            double fn = search(f, user, n, x, dir, lo, hi, fx, s, opt->line_tol, opt->zero_tol,
-                               &r.evaluations);
+        int ibig = 0;
+        double del = 0; /* largest decrease along one direction, and which */
+        for (int k = 0; k < m && fx > opt->zero_tol; k++) {
+            double s, tol;
+            if (unit[k] >= 0) {
+                int i = unit[k];
+                s = step && step[i] > 0 ? step[i] : opt->initial_step;
+                tol = opt->line_tol;
+            } else {
+                double len = 0;
+                for (int i = 0; i < n; i++)
+                    len += dirs[k][i] * dirs[k][i];
+                s = 1.0, tol = opt->line_tol / sqrt(len);
+            }
+            double fn =
+                search(f, user, n, x, dirs[k], lo, hi, fx, s, tol, opt->zero_tol, &r.evaluations);
+            if (isnan(fn)) {
+                r.f = fx;
+                if (res) *res = r;
+                if (unit[k] >= 0)
+                    return poise_error_set(err,
+                                           "optimizer: objective is not finite near coordinate "
+                                           "%d = %g",
+                                           unit[k], x[unit[k]]);
+                return poise_error_set(err,
+                                       "optimizer: objective is not finite along direction "
+                                       "%d",
+                                       k);
+            }
+            if (fx - fn > del) del = fx - fn, ibig = k;
+            fx = fn;
+        }
+        double xit[POISE_OPT_MAX_DIM], len = 0;
+        for (int i = 0; i < n; i++)
+            xit[i] = x[i] - x_start[i], len += xit[i] * xit[i];
+        int take_line = opt->pattern_move, replace = 0;
+        if (opt->powell && fx > opt->zero_tol && len > 0) {
+            /* Numerical Recipes' test: extrapolate the net move once more; replace
+             * the direction of largest decrease by it only if the function is
+             * still falling there and the decrease was not mostly along that one
+             * direction (which keeps the set from collapsing onto a line). */
+            double ptt[POISE_OPT_MAX_DIM];
+            for (int i = 0; i < n; i++)
+                ptt[i] = clampd(2 * x[i] - x_start[i], lo[i], hi[i]);
+            double fptt = f(ptt, user);
+            r.evaluations++;
+            double fp = f_start;
+            replace = isfinite(fptt) && fptt < fp &&
+                      2 * (fp - 2 * fx + fptt) * (fp - fx - del) * (fp - fx - del) <
+                          del * (fp - fptt) * (fp - fptt);
+            take_line = take_line || replace;
+        }
+        if (take_line && fx > opt->zero_tol && len > 0) {
+            /* A line along the iteration's net move (Powell's extrapolated
+             * direction): cuts the zig-zag of coordinate steps in a valley across
+             * the axes. t = 1 repeats the move. */
+            double fn = search(f, user, n, x, xit, lo, hi, fx, 1.0, opt->line_tol / sqrt(len),
+                               opt->zero_tol, &r.evaluations);
             if (isnan(fn)) {
                 r.f = fx;
                 if (res) *res = r;
                 return poise_error_set(err,
-                                       "optimizer: objective is not finite near coordinate %d "
-                                       "= %g",
-                                       i, x[i]);
+                                       "optimizer: objective is not finite along the net move");
             }
             fx = fn;
-        }
-        if (opt->pattern_move && fx > opt->zero_tol) {
-            /* One extra line along the iteration's net move (Powell's extrapolated
-             * direction; the unit-vector set itself is kept): cuts the zig-zag of
-             * coordinate steps in a valley across the axes. t = 1 repeats the move. */
-            double dir[POISE_OPT_MAX_DIM], len = 0;
-            for (int i = 0; i < n; i++)
-                dir[i] = x[i] - x_start[i], len += dir[i] * dir[i];
-            if (len > 0) {
-                double fn = search(f, user, n, x, dir, lo, hi, fx, 1.0, opt->line_tol / sqrt(len),
-                                   opt->zero_tol, &r.evaluations);
-                if (isnan(fn)) {
-                    r.f = fx;
-                    if (res) *res = r;
-                    return poise_error_set(err, "optimizer: objective is not finite along the "
-                                                "pattern move");
-                }
-                fx = fn;
+            if (replace) {
+                memcpy(dirs[ibig], dirs[m - 1], sizeof dirs[ibig]);
+                unit[ibig] = unit[m - 1];
+                memcpy(dirs[m - 1], xit, sizeof dirs[m - 1]);
+                unit[m - 1] = -1;
             }
         }
         if (fx <= opt->zero_tol) break;

@@ -50,10 +50,14 @@ void poise_shape_params_default(const poise_body *body, poise_shape_params *p) {
     poise_optimizer_options_default(&p->opt);
     /* The paper's rules with tolerances in objective units (penalty 1 = the top
      * of a wall): "within tolerance of zero" at 1e-3, "no longer improving" when
-     * an iteration gains less than 1% or 1e-4. */
+     * an iteration gains less than 20% or 1e-4. With Powell's update a pass
+     * along turned directions gains much more than a coordinate pass, so the
+     * looser relative rule stops sooner at a lower objective than the unit
+     * vectors at 5% (docs/shape-solver.md, bench_solver). */
     p->opt.pattern_move = 1;
+    p->opt.powell = 1;
     p->opt.zero_tol = 1e-3;
-    p->opt.rel_tol = 5e-2;
+    p->opt.rel_tol = 0.2;
     p->opt.abs_tol = 1e-4;
     p->reach_shoulder_tol = 3e-3;
     p->max_rounds = 6;
@@ -286,6 +290,8 @@ static const entry table[] = {
     {"opt_line_tol", K_NUM, P(opt.line_tol), "rad"},
     {"opt_max_iterations", K_INT, P(opt.max_iterations), "count"},
     {"opt_max_evaluations", K_INT, P(opt.max_evaluations), "count"},
+    {"opt_pattern_move", K_INT, P(opt.pattern_move), "0|1"},
+    {"opt_powell", K_INT, P(opt.powell), "0|1"},
     {"reach_shoulder_tol", K_NUM, P(reach_shoulder_tol), "m"},
     {"max_rounds", K_INT, P(max_rounds), "count"},
 };

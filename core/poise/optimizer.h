@@ -48,6 +48,14 @@ typedef struct poise_optimizer_options {
      * valley that crosses the axes (a reach constraint coupling every torso
      * amplitude). Default 0: the paper's plain unit-vector search. */
     int pattern_move;
+    /* 1: Powell's direction-set update (Numerical Recipes `powell`): after each
+     * pass the net move is extrapolated once (one evaluation); if f still falls
+     * there and the pass's decrease was not mostly along one direction, a line
+     * is minimised along the net move and that move replaces the direction of
+     * largest decrease, so the set turns toward conjugate directions of a
+     * coupled valley. Otherwise the set is kept and (when pattern_move is 1)
+     * the net-move line is still taken. Default 0. */
+    int powell;
 } poise_optimizer_options;
 
 /* Why the search stopped. */

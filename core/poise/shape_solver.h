@@ -130,8 +130,8 @@ typedef struct poise_shape_params {
     poise_head_options head;
 
     /* ---- optimizer ---- */
-    poise_optimizer_options opt; /* defaults here: zero_tol 1e-3, rel_tol 5e-2,
-                                    abs_tol 1e-4, pattern_move 1 */
+    poise_optimizer_options opt; /* defaults here: zero_tol 1e-3, rel_tol 0.2,
+                                    abs_tol 1e-4, pattern_move 1, powell 1 */
     /* Reach rounds stop when the shoulders move less than this between the held
      * and the rebalanced lower body, metres. Default 3e-3 (the reach penalty's
      * 10% margin absorbs it; the final reach is analytic); at most max_rounds

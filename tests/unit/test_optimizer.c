@@ -26,6 +26,18 @@ static double coupled(const double *x, void *u) { /* min 0.25 at (1, -0.5) */
     return a * a + b * b + 0.6 * a * b + 0.25;
 }
 
+/* A narrow valley across all four axes (the shape of a reach coupling every
+ * torso amplitude): 100 (sum x - 2)^2 + sum (x_i - i / 4)^2, minimum at
+ * x_i = i/4 + (2 - 1.5) 100 / 401. */
+static double valley(const double *x, void *u) {
+    prob *p = u;
+    p->calls++;
+    double s = 0, q = 0;
+    for (int i = 0; i < 4; i++)
+        s += x[i], q += (x[i] - 0.25 * i) * (x[i] - 0.25 * i);
+    return 100 * (s - 2) * (s - 2) + q;
+}
+
 static double line1(const double *x, void *u) {
     prob *p = u;
     p->calls++;
@@ -97,6 +109,41 @@ int main(void) {
     check_note("Brent on cosh: x=%.6f f=%.9f in %d evaluations", t[0], f, evals);
     CHECK_NEAR(t[0], 0.3, 1e-4, "Brent minimiser");
     CHECK(evals < 30, "Brent evaluations %d", evals);
+
+    /* Powell's direction update on the valley: the plain unit vectors zig-zag
+     * down it; the update turns the set along it. Same tolerances for both. */
+    {
+        double fmin_expected = 0, xs[4];
+        for (int i = 0; i < 4; i++) {
+            xs[i] = 0.25 * i + 0.5 * 100 / 401.0;
+            fmin_expected += 0.5 * 100 / 401.0 * 0.5 * 100 / 401.0;
+        }
+        fmin_expected += 100 * (0.5 - 4 * 0.5 * 100 / 401.0) * (0.5 - 4 * 0.5 * 100 / 401.0);
+        int iters[3], evals[3];
+        double fbest[3], xerr[3];
+        for (int mode = 0; mode < 3; mode++) { /* unit, unit + pattern, Powell */
+            poise_optimizer_options vo;
+            poise_optimizer_options_default(&vo);
+            vo.zero_tol = -1, vo.rel_tol = 1e-10, vo.abs_tol = 1e-12, vo.max_iterations = 500;
+            vo.pattern_move = mode == 1, vo.powell = mode == 2;
+            double xv[4] = {1, -1, 1, -1};
+            p.calls = 0;
+            CHECK(poise_optimize(valley, &p, 4, xv, lo, hi, NULL, NULL, &vo, &r, &err) == 0, "%s",
+                  err.message);
+            iters[mode] = r.iterations, evals[mode] = r.evaluations, fbest[mode] = r.f;
+            xerr[mode] = 0;
+            for (int i = 0; i < 4; i++)
+                xerr[mode] = fmax(xerr[mode], fabs(xv[i] - xs[i]));
+            CHECK(evals[mode] == p.calls, "evaluations counted (%d vs %d)", evals[mode], p.calls);
+        }
+        check_note("4-D valley (minimum %.6f): unit vectors %d iterations / %d evals (f %.8f, x "
+                   "off %.1e), + pattern move %d / %d (x off %.1e), Powell %d / %d (x off %.1e)",
+                   fmin_expected, iters[0], evals[0], fbest[0], xerr[0], iters[1], evals[1],
+                   xerr[1], iters[2], evals[2], xerr[2]);
+        CHECK(xerr[2] < 1e-3 && fabs(fbest[2] - fmin_expected) < 1e-6, "Powell finds the minimum");
+        CHECK(iters[2] * 3 < iters[0] && evals[2] * 2 < evals[0],
+              "Powell: far fewer iterations than the unit vectors (%d vs %d)", iters[2], iters[0]);
+    }
 
     /* Non-finite objective: error, best point kept. */
     double v[1] = {0};
