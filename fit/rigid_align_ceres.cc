@@ -37,11 +37,12 @@ extern "C" int poise_ceres_rigid_align(const poise_vec3 *src, const poise_vec3 *
     ceres::Problem problem;
     for (int i = 0; i < n; i++) {
         double wi = w ? w[i] : 1.0;
-        if (!(wi >= 0) || !std::isfinite(src[i].x + src[i].y + src[i].z + dst[i].x + dst[i].y + dst[i].z))
+        if (!(wi >= 0) ||
+            !std::isfinite(src[i].x + src[i].y + src[i].z + dst[i].x + dst[i].y + dst[i].z))
             return poise_error_set(err, "rigid alignment: point %d is not finite", i);
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<PointResidual, 3, 4, 3>(new PointResidual(src[i], dst[i], wi)),
-            nullptr, q, t);
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PointResidual, 3, 4, 3>(
+                                     new PointResidual(src[i], dst[i], wi)),
+                                 nullptr, q, t);
     }
     problem.SetManifold(q, new ceres::QuaternionManifold());
     ceres::Solver::Options options;
@@ -67,4 +68,6 @@ extern "C" int poise_ceres_rigid_align(const poise_vec3 *src, const poise_vec3 *
     return 0;
 }
 
-extern "C" const char *poise_ceres_version(void) { return CERES_VERSION_STRING; }
+extern "C" const char *poise_ceres_version(void) {
+    return CERES_VERSION_STRING;
+}

@@ -26,5 +26,7 @@ int cmd_sets(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 
 int cmd_restyle(int argc, char **argv);
+int cmd_fit(int argc, char **argv);
+int cmd_eval(int argc, char **argv);
 
 #endif

@@ -16,6 +16,8 @@ const poise_command poise_commands[] = {
     {"render", cmd_render, "preview a canonical clip: shaded figure, COM, support polygon (PNG/AVI)"},
     {"calibrate", cmd_calibrate, "camera intrinsics, extrinsics and floor frame from board videos"},
     {"restyle", cmd_restyle, "restyle a clip: shape sets, balance shifts, reach and gaze over time"},
+    {"fit", cmd_fit, "fit the canonical body to a recorded clip (any rig) or to tag tracks"},
+    {"eval", cmd_eval, "compare a fitted canonical clip with the truth (MPJPE, angles)"},
     {NULL, NULL, NULL},
 };
 

@@ -3,6 +3,7 @@
 #ifndef POISE_FIT_CERES_H
 #define POISE_FIT_CERES_H
 
+#include "poise/body.h"
 #include "poise/error.h"
 #include "poise/math.h"
 
@@ -12,11 +13,11 @@ extern "C" {
 
 /* What a solve did. */
 typedef struct poise_ceres_summary {
-    int iterations;       /* minimizer iterations */
-    double initial_cost;  /* 0.5 * sum of squared residuals, before */
-    double final_cost;    /* after */
-    double time_s;        /* wall time of the solve */
-    int converged;        /* 1 if Ceres reported convergence */
+    int iterations;      /* minimizer iterations */
+    double initial_cost; /* 0.5 * sum of squared residuals, before */
+    double final_cost;   /* after */
+    double time_s;       /* wall time of the solve */
+    int converged;       /* 1 if Ceres reported convergence */
 } poise_ceres_summary;
 
 /* Rigid alignment: the transform T minimising sum_i w_i |T(src_i) - dst_i|^2 (w
@@ -25,6 +26,105 @@ typedef struct poise_ceres_summary {
  * collinear. 0 on success; summary may be NULL. */
 int poise_ceres_rigid_align(const poise_vec3 *src, const poise_vec3 *dst, const double *w, int n,
                             poise_xform *T, poise_ceres_summary *summary, poise_error *err);
+
+/* ---- marker fits on the canonical body (fit/markers_ceres.cc) ----
+ *
+ * A marker is a point rigidly attached to a canonical joint's frame: its world
+ * position is X_joint(pose) * (local + offset). Per-frame parameters are the 48
+ * DOFs of poise/body.h, except that the root orientation is solved as a rotation
+ * vector r on the left of the starting orientation q0 (root_rot = exp(r) q0,
+ * re-centred at every call), so the Jacobian columns of poise_fk_jacobian (a
+ * left perturbation at zero) times the SO(3) left Jacobian of r are exact. The
+ * Jacobians are analytic (poise_fk_jacobian), not automatic differentiation.
+ * Joint angles are kept within poise_dof_limits (a starting pose outside them is
+ * clamped first); the minimizer is Levenberg-Marquardt (trust region). */
+
+typedef struct poise_ceres_marker {
+    int joint;        /* poise_joint whose frame carries the marker */
+    poise_vec3 local; /* nominal position in that frame, metres */
+} poise_ceres_marker;
+
+/* Solver settings shared by the marker fits. */
+typedef struct poise_ceres_options {
+    int max_iterations;         /* minimizer iteration cap (default 20) */
+    double function_tolerance;  /* relative cost change to stop (default 1e-8) */
+    double gradient_tolerance;  /* default 1e-12 */
+    double parameter_tolerance; /* relative step to stop (default 1e-8) */
+    /* Weight of a prior holding each joint angle at its starting value, metres of
+     * marker residual per radian (default 1e-3: a 0.1 rad change costs 0.1 mm,
+     * against ~30 mm from a marker 0.3 m down the limb). It only settles DOFs the
+     * markers leave free (a twist about a bone whose child sits on its axis), so
+     * they stay where the previous frame left them instead of wandering. */
+    double damping;
+    /* 1: the start may be far from the answer (a first frame, a re-start after a
+     * gap): Ceres' default initial trust region (1e4). 0 (default): a warm start
+     * one frame away; the region starts wide open (1e8), i.e. Gauss-Newton steps
+     * from the first iteration, which saves 2-4 iterations per frame. */
+    int cold_start;
+} poise_ceres_options;
+
+void poise_ceres_options_default(poise_ceres_options *opt);
+
+/* One frame: the pose minimising sum_i w_i |X(pose) (local_i + off_i) - target_i|^2
+ * (plus opt->damping on the angles), joint angles within poise_dof_limits.
+ * offsets may be NULL (all zero); w may be NULL (all one); markers with w_i = 0 are
+ * left out (at least 1 must remain). *pose is the start and receives the result.
+ * held (48 entries, may be NULL) is the active set of the limits, in and out:
+ * held[d] = -1 / +1 when angle d sits at its lower / upper limit because the data
+ * push it there; pass the previous frame's to warm-start it, zeros otherwise.
+ * Limits are enforced by that active set (see fit/markers_ceres.cc for why not by
+ * Ceres' bounds); the result satisfies them exactly. opt may be NULL (defaults).
+ * 0 on success. Thread-safe for distinct poses. */
+int poise_ceres_fit_markers(const poise_body *body, const poise_ceres_marker *markers,
+                            const poise_vec3 *offsets, int n, const poise_vec3 *targets,
+                            const double *w, const poise_ceres_options *opt, poise_pose *pose,
+                            signed char *held, poise_ceres_summary *summary, poise_error *err);
+
+/* ---- tag corners seen by cameras (fit/corners_ceres.cc) ---- */
+
+struct poise_camera;
+
+/* One observed corner: camera, the joint carrying the tag, the corner in that
+ * joint's frame (metres) and the detected pixel (OpenCV pixel centres). */
+typedef struct poise_ceres_corner {
+    int camera;
+    int joint;
+    poise_vec3 local;
+    double px[2];
+} poise_ceres_corner;
+
+/* One frame: the pose minimising sum_i huber(|project(cam_i, X(pose) local_i) -
+ * px_i|^2) (Huber scale huber_px, per corner), plus the angle damping of opt,
+ * plus smooth^2 |x - (2 x1 - x2)|^2 when prev1 and prev2 (the two previous
+ * frames' poses) are given (second difference; root orientation through its
+ * rotation vector relative to prev1). Limits and held as in
+ * poise_ceres_fit_markers. 0 on success. */
+int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *cameras,
+                            const poise_ceres_corner *corners, int n, double huber_px,
+                            const poise_pose *prev1, const poise_pose *prev2, double smooth,
+                            const poise_ceres_options *opt, poise_pose *pose, signed char *held,
+                            poise_ceres_summary *summary, poise_error *err);
+
+/* Subject calibration of proportions: k frames' poses and the lengths of the
+ * bones that carry joints (lumbar, spine, thorax, neck, clavicles, upper arms,
+ * forearms, pelvis halves, thighs, shanks; each bone's direction kept) solved
+ * jointly from tag corners, placements fixed. corners: all frames' corners;
+ * frame_of[i] in [0, k) says whose. poses[k] in/out (limits as Ceres bounds);
+ * *body in/out. 0 on success. */
+int poise_ceres_calibrate_bones(poise_body *body, const struct poise_camera *cameras,
+                                const poise_ceres_corner *corners, const int *frame_of, int n,
+                                int k, double huber_px, const poise_ceres_options *opt,
+                                poise_pose *poses, poise_ceres_summary *summary, poise_error *err);
+
+/* Tag placement: the rigid transform P (tag frame -> joint frame) minimising
+ * sum huber(|project(cam, X_joint * P * c) - px|^2) over observations: for each i,
+ * cam index camera[i], the joint's world transform joint_world[i], corner c =
+ * tag_corner[i] (tag frame) and pixel px[i]. *P is the start (the nominal
+ * placement) and the result. 0 on success. */
+int poise_ceres_fit_placement(const struct poise_camera *cameras, const int *camera,
+                              const poise_xform *joint_world, const poise_vec3 *tag_corner,
+                              const double (*px)[2], int n, double huber_px, poise_xform *P,
+                              poise_error *err);
 
 /* The Ceres version string, e.g. "2.1.0". */
 const char *poise_ceres_version(void);

@@ -1,0 +1,47 @@
+/* bench_fit: frames per second of poise_fit_clip (clip refit) on a BVH clip.
+ *   bench_fit CLIP.bvh [threads] [repeats]
+ * Prints frames, wall time per stage and frames/s (best of `repeats`, default 3). */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "poise/bvh.h"
+#include "poise/fit.h"
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        fprintf(stderr, "usage: bench_fit CLIP.bvh [threads] [repeats]\n");
+        return 2;
+    }
+    int threads = argc > 2 ? atoi(argv[2]) : 2, repeats = argc > 3 ? atoi(argv[3]) : 3;
+    poise_clip clip;
+    poise_error err;
+    if (poise_bvh_read(argv[1], NULL, &clip, &err)) {
+        fprintf(stderr, "bench_fit: %s\n", err.message);
+        return 1;
+    }
+    poise_rigmap map;
+    if (!poise_fit_rigmap_canonical(&clip, &map)) poise_rigmap_guess(&clip, &map);
+    poise_fit_clip_options opt;
+    poise_fit_clip_options_default(&opt);
+    opt.threads = threads;
+    if (getenv("BENCH_FIT_NO_PREDICT")) opt.predict = 0;
+    double best = 1e30, best_cal = 0, med = 0, mx = 0, it = 0;
+    int rounds = 0;
+    for (int r = 0; r < repeats; r++) {
+        poise_fit_clip_result res;
+        if (poise_fit_clip(&clip, &map, &opt, &res, &err)) {
+            fprintf(stderr, "bench_fit: %s\n", err.message);
+            return 1;
+        }
+        if (res.time_s < best) best = res.time_s, best_cal = res.calibration_time_s;
+        mx = res.error_max_mm, med = res.error_median_mm, it = res.mean_iterations,
+        rounds = res.calibration_rounds;
+        poise_fit_clip_result_free(&res);
+    }
+    printf(
+        "clip refit: %d frames, %d threads: %.3f s (calibration %.3f s, %d rounds), %.0f frames/s; "
+        "median error %.2f mm (max %.1f), %.1f iterations/frame\n",
+        clip.nframes, threads, best, best_cal, rounds, clip.nframes / best, med, mx, it);
+    poise_clip_free(&clip);
+    return 0;
+}

@@ -1,0 +1,140 @@
+// Helpers shared by the Ceres bridge translation units (fit/*_ceres.cc) only:
+// never included from C. Root parametrisation, silencing, option translation.
+#ifndef POISE_FIT_CERES_INTERNAL_HH
+#define POISE_FIT_CERES_INTERNAL_HH
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "poise/body.h"
+#include "poise/fit_ceres.h"
+
+namespace poise_ceres {
+
+// Ceres logs through glog; before InitGoogleLogging glog writes WARNING and
+// ERROR to stderr. We never initialise glog (the library must not own process
+// state it does not need) and instead raise glog's minimum level once: only a
+// FATAL (an abort anyway) could still print.
+inline void quiet() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        FLAGS_minloglevel = google::GLOG_FATAL;
+        FLAGS_stderrthreshold = google::GLOG_FATAL;
+        FLAGS_logtostderr = false;
+    });
+}
+
+inline void base_options(const poise_ceres_options &o, ceres::Solver::Options *s) {
+    s->logging_type = ceres::SILENT;
+    s->minimizer_progress_to_stdout = false;
+    s->minimizer_type = ceres::TRUST_REGION; // bounds need it
+    s->trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    s->max_num_iterations = o.max_iterations;
+    s->function_tolerance = o.function_tolerance;
+    s->gradient_tolerance = o.gradient_tolerance;
+    s->parameter_tolerance = o.parameter_tolerance;
+    s->num_threads = 1;
+    s->initial_trust_region_radius = o.cold_start ? 1e4 : 1e8;
+}
+
+inline poise_ceres_options options_or_default(const poise_ceres_options *o) {
+    poise_ceres_options d;
+    if (o) return *o;
+    poise_ceres_options_default(&d);
+    return d;
+}
+
+// exp(r) as a quaternion (rotation vector r, radians).
+inline poise_quat rotvec_quat(const double *r) {
+    double a = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (a < 1e-12) return poise_quat_normalize(poise_quat{1, 0.5 * r[0], 0.5 * r[1], 0.5 * r[2]});
+    double s = std::sin(0.5 * a) / a;
+    return poise_quat{std::cos(0.5 * a), r[0] * s, r[1] * s, r[2] * s};
+}
+
+// Left Jacobian of SO(3) at r (3x3 row-major): d exp(r)/dr expressed as a
+// world-frame (left) angular increment, J = I + (1-cos a)/a^2 K + (a-sin a)/a^3 K^2.
+inline void left_jacobian(const double *r, double J[9]) {
+    double a2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2], a = std::sqrt(a2);
+    double c1, c2;
+    if (a < 1e-6) {
+        c1 = 0.5 - a2 / 24.0, c2 = 1.0 / 6.0 - a2 / 120.0;
+    } else {
+        c1 = (1 - std::cos(a)) / a2, c2 = (a - std::sin(a)) / (a2 * a);
+    }
+    const double K[9] = {0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0};
+    double K2[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            K2[3 * i + j] = K[3 * i] * K[j] + K[3 * i + 1] * K[3 + j] + K[3 * i + 2] * K[6 + j];
+    for (int i = 0; i < 9; i++)
+        J[i] = (i % 4 == 0 ? 1.0 : 0.0) + c1 * K[i] + c2 * K2[i];
+}
+
+// 48 parameters (root t, root rotation-vector offset r, 42 angles) -> pose.
+inline void params_to_pose(const double *x, poise_quat q0, poise_pose *pose) {
+    pose->root_pos = poise_vec3{x[0], x[1], x[2]};
+    pose->root_rot = poise_quat_normalize(poise_quat_mul(rotvec_quat(x + 3), q0));
+    for (int i = 0; i < POISE_ANGLE_COUNT; i++)
+        pose->angle[i] = x[6 + i];
+}
+
+// Pose -> parameters re-centred on its own orientation (r = 0), angles clamped
+// into the limits (Ceres needs a feasible start).
+inline void pose_to_params(const poise_pose &pose, double *x, poise_quat *q0) {
+    x[0] = pose.root_pos.x, x[1] = pose.root_pos.y, x[2] = pose.root_pos.z;
+    x[3] = x[4] = x[5] = 0;
+    *q0 = poise_quat_normalize(pose.root_rot);
+    for (int i = 0; i < POISE_ANGLE_COUNT; i++) {
+        double lo, hi;
+        poise_dof_limits(6 + i, &lo, &hi);
+        x[6 + i] = std::min(hi, std::max(lo, pose.angle[i]));
+    }
+}
+
+inline void set_angle_bounds(ceres::Problem *p, double *x) {
+    for (int i = 0; i < POISE_ANGLE_COUNT; i++) {
+        double lo, hi;
+        poise_dof_limits(6 + i, &lo, &hi);
+        p->SetParameterLowerBound(x, 6 + i, lo);
+        p->SetParameterUpperBound(x, 6 + i, hi);
+    }
+}
+
+// Converts the root-rotation columns of a 3 x 48 point Jacobian (left
+// perturbation at zero) into derivatives with respect to r.
+inline void root_columns_to_r(const double *Jl, double *J) {
+    for (int row = 0; row < 3; row++) {
+        double *c = J + row * POISE_DOF_COUNT + POISE_DOF_ROOT_RX;
+        double w0 = c[0], w1 = c[1], w2 = c[2];
+        for (int k = 0; k < 3; k++)
+            c[k] = w0 * Jl[k] + w1 * Jl[3 + k] + w2 * Jl[6 + k];
+    }
+}
+
+inline void fill_summary(const ceres::Solver::Summary &s, double dt, poise_ceres_summary *out) {
+    if (!out) return;
+    out->iterations = static_cast<int>(s.iterations.size());
+    out->initial_cost = s.initial_cost;
+    out->final_cost = s.final_cost;
+    out->time_s = dt;
+    out->converged = s.termination_type == ceres::CONVERGENCE;
+}
+
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+} // namespace poise_ceres
+
+// The limits' active-set solve of one 48-DOF pose block (markers_ceres.cc).
+void poise_ceres_solve_pose_with_limits(const ceres::Solver::Options &so, ceres::Problem *problem,
+                                        double *x, signed char *held, ceres::Solver::Summary *s,
+                                        int *iterations);
+
+#endif

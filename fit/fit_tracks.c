@@ -1,0 +1,587 @@
+/* poise_fit_tracks: the canonical body fitted to AprilTag corners seen by 1..N
+ * cameras (fit/poise/fit.h). Stages: validation, per-frame initialisation from
+ * the tags seen (homography pose of each tag in each camera -> 3-D corners ->
+ * marker fit), a first tracking pass with the nominal placements, subject
+ * calibration of the tag placements on a spread of frames (alternating pose
+ * solves and per-tag placement solves), the final tracking pass, bridging of
+ * frames with too few observations, and the reprojection metrics. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fit_util.h"
+#include "poise/camera.h"
+#include "poise/fit.h"
+#include "poise/fit_ceres.h"
+
+void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
+    o->height = 1.70;
+    o->calibration_frames = 20;
+    o->calibration_rounds = 3;
+    o->fit_placements = 1;
+    o->fit_proportions = 0;
+    o->huber_px = 2.0;
+    o->smoothness = 50.0;
+    o->min_corners = 12;
+    o->max_iterations = 20;
+}
+
+void poise_fit_tracks_result_free(poise_fit_tracks_result *r) {
+    free(r->poses), free(r->flagged), free(r->tags), free(r->tag_rms_px), free(r->camera_rms_px);
+    memset(r, 0, sizeof *r);
+}
+
+/* Corner c of a tag of side s in the tag frame (AprilTag order). */
+static poise_vec3 tag_corner(double s, int c) {
+    static const double sx[4] = {-1, 1, 1, -1}, sy[4] = {1, 1, -1, -1};
+    return poise_v3(0.5 * s * sx[c], 0.5 * s * sy[c], 0);
+}
+
+typedef struct tracks_fit {
+    const poise_fit_detection *det;
+    const poise_camera *cams;
+    int ncam, ntags, nframes;
+    poise_fit_tag *tags; /* working placements */
+    int *det_tag;        /* detection -> tag index */
+    long *first, *count; /* per frame: detections det_order[first .. first + count) */
+    long *order;
+    const poise_fit_tracks_options *opt;
+    poise_body body;
+    poise_ceres_corner *corners; /* scratch, 4 * max detections per frame */
+} tracks_fit;
+
+static int frame_corners(const tracks_fit *T, int f, poise_ceres_corner *out) {
+    int n = 0;
+    for (long k = T->first[f]; k < T->first[f] + T->count[f]; k++) {
+        long d = T->order[k];
+        const poise_fit_tag *tag = &T->tags[T->det_tag[d]];
+        for (int c = 0; c < 4; c++) {
+            out[n].camera = T->det[d].camera;
+            out[n].joint = tag->joint;
+            out[n].local = poise_xform_apply(tag->pose, tag_corner(tag->size, c));
+            out[n].px[0] = T->det[d].corners[c][0];
+            out[n].px[1] = T->det[d].corners[c][1];
+            n++;
+        }
+    }
+    return n;
+}
+
+/* ---- initialisation from the tags seen ---- */
+
+/* Solves the 8x8 system A h = b (Gaussian elimination, partial pivoting). */
+static int solve8(double A[8][9]) {
+    for (int c = 0; c < 8; c++) {
+        int p = c;
+        for (int r = c + 1; r < 8; r++)
+            if (fabs(A[r][c]) > fabs(A[p][c])) p = r;
+        if (fabs(A[p][c]) < 1e-14) return -1;
+        for (int k = 0; k < 9; k++) {
+            double t = A[c][k];
+            A[c][k] = A[p][k], A[p][k] = t;
+        }
+        for (int r = 0; r < 8; r++) {
+            if (r == c) continue;
+            double m = A[r][c] / A[c][c];
+            for (int k = c; k < 9; k++)
+                A[r][k] -= m * A[c][k];
+        }
+    }
+    for (int r = 0; r < 8; r++)
+        A[r][8] /= A[r][r];
+    return 0;
+}
+
+/* World positions of the 4 corners of one detection from its homography: the
+ * tag plane (x, y) maps to undistorted normalised image coordinates by H ~ [r1 r2
+ * t]; the corner in the camera frame is lambda H (x, y, 1) with lambda fixed by
+ * |r1| = |r2| = 1. Depth is as good as the tag's apparent size allows. */
+static int detection_corners_3d(const tracks_fit *T, long d, poise_vec3 out[4]) {
+    const poise_fit_detection *D = &T->det[d];
+    const poise_camera *cam = &T->cams[D->camera];
+    const poise_fit_tag *tag = &T->tags[T->det_tag[d]];
+    double A[8][9];
+    for (int c = 0; c < 4; c++) {
+        poise_vec2 xd =
+            poise_camera_pixel_to_distorted(cam, (poise_vec2){D->corners[c][0], D->corners[c][1]});
+        poise_vec2 xn;
+        poise_camera_undistort(cam, xd, &xn);
+        poise_vec3 X = tag_corner(tag->size, c);
+        double r0[9] = {X.x, X.y, 1, 0, 0, 0, -xn.x * X.x, -xn.x * X.y, xn.x};
+        double r1[9] = {0, 0, 0, X.x, X.y, 1, -xn.y * X.x, -xn.y * X.y, xn.y};
+        memcpy(A[2 * c], r0, sizeof r0);
+        memcpy(A[2 * c + 1], r1, sizeof r1);
+    }
+    if (solve8(A)) return -1;
+    double H[9];
+    for (int i = 0; i < 8; i++)
+        H[i] = A[i][8];
+    H[8] = 1;
+    double n1 = sqrt(H[0] * H[0] + H[3] * H[3] + H[6] * H[6]);
+    double n2 = sqrt(H[1] * H[1] + H[4] * H[4] + H[7] * H[7]);
+    double lambda = 2.0 / (n1 + n2);
+    if (H[8] * lambda < 0) lambda = -lambda; /* in front of the camera */
+    poise_mat3 Rt = poise_mat3_transpose(cam->R);
+    for (int c = 0; c < 4; c++) {
+        poise_vec3 X = tag_corner(tag->size, c);
+        poise_vec3 pc = poise_v3(lambda * (H[0] * X.x + H[1] * X.y + H[2]),
+                                 lambda * (H[3] * X.x + H[4] * X.y + H[5]),
+                                 lambda * (H[6] * X.x + H[7] * X.y + H[8]));
+        out[c] = poise_mat3_apply(Rt, poise_v3_sub(pc, cam->t));
+    }
+    return 0;
+}
+
+/* Pose of frame f from its tags alone: 3-D corners (averaged over the cameras
+ * that saw each tag), the root by rigid alignment of those corners with the rest
+ * pose (best of four headings), then a marker fit of the whole body. */
+static int init_frame(tracks_fit *T, int f, poise_pose *pose, poise_error *err) {
+    int ntag = T->ntags;
+    poise_vec3 *sum = calloc((size_t)ntag * 4, sizeof *sum);
+    int *seen = calloc((size_t)ntag, sizeof *seen);
+    poise_ceres_marker *m = malloc(sizeof *m * (size_t)ntag * 4);
+    poise_vec3 *y = malloc(sizeof *y * (size_t)ntag * 4),
+               *src = malloc(sizeof *src * (size_t)ntag * 4);
+    int rc = -1;
+    if (!sum || !seen || !m || !y || !src) {
+        poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    for (long k = T->first[f]; k < T->first[f] + T->count[f]; k++) {
+        long d = T->order[k];
+        poise_vec3 c3[4];
+        if (detection_corners_3d(T, d, c3)) continue;
+        int t = T->det_tag[d];
+        for (int c = 0; c < 4; c++)
+            sum[4 * t + c] = poise_v3_add(sum[4 * t + c], c3[c]);
+        seen[t]++;
+    }
+    int n = 0;
+    poise_pose rest;
+    poise_pose_rest(&T->body, &rest);
+    rest.root_pos = poise_v3(0, 0, 0);
+    poise_fk fk;
+    poise_fk_compute(&T->body, &rest, &fk);
+    poise_vec3 centroid = poise_v3(0, 0, 0);
+    for (int t = 0; t < ntag; t++) {
+        if (!seen[t]) continue;
+        for (int c = 0; c < 4; c++) {
+            m[n].joint = T->tags[t].joint;
+            m[n].local = poise_xform_apply(T->tags[t].pose, tag_corner(T->tags[t].size, c));
+            y[n] = poise_v3_scale(sum[4 * t + c], 1.0 / seen[t]);
+            src[n] = poise_xform_apply(fk.joint[m[n].joint], m[n].local);
+            centroid = poise_v3_add(centroid, y[n]);
+            n++;
+        }
+    }
+    if (n < 4) {
+        poise_error_set(err, "fit: frame %d: no tag pose could be computed", f);
+        goto done;
+    }
+    centroid = poise_v3_scale(centroid, 1.0 / n);
+    /* Root: rigid alignment of the rest-pose corners (root at the origin) onto
+     * the observed ones, from four headings; the lowest cost wins. */
+    double best = INFINITY;
+    poise_xform root = poise_xform_identity();
+    for (int h = 0; h < 4; h++) {
+        poise_xform X;
+        X.rot = poise_quat_about(1, h * 0.5 * POISE_PI);
+        X.pos = poise_v3_sub(centroid, poise_v3(0, 0.2, 0));
+        poise_ceres_summary s;
+        if (poise_ceres_rigid_align(src, y, NULL, n, &X, &s, NULL)) continue;
+        if (s.final_cost < best) best = s.final_cost, root = X;
+    }
+    *pose = rest;
+    pose->root_rot = root.rot;
+    pose->root_pos = root.pos;
+    poise_ceres_options o;
+    poise_ceres_options_default(&o);
+    o.max_iterations = 100;
+    o.cold_start = 1;
+    rc = poise_ceres_fit_markers(&T->body, m, NULL, n, y, NULL, &o, pose, NULL, NULL, err);
+done:
+    free(sum), free(seen), free(m), free(y), free(src);
+    return rc;
+}
+
+/* ---- tracking ---- */
+
+/* Solves frame f from *pose (in/out). prev1/prev2 for smoothness may be NULL. */
+static int solve_frame(tracks_fit *T, int f, const poise_pose *prev1, const poise_pose *prev2,
+                       int cold, poise_pose *pose, signed char *held, int *iterations,
+                       poise_error *err) {
+    int n = frame_corners(T, f, T->corners);
+    poise_ceres_options o;
+    poise_ceres_options_default(&o);
+    o.max_iterations = cold ? 100 : T->opt->max_iterations;
+    o.cold_start = cold;
+    o.function_tolerance = 1e-7;
+    poise_ceres_summary s;
+    if (poise_ceres_fit_corners(&T->body, T->cams, T->corners, n, T->opt->huber_px, prev1, prev2,
+                                T->opt->smoothness, &o, pose, held, &s, err))
+        return poise_error_prefix(err, "frame %d", f);
+    if (iterations) *iterations += s.iterations;
+    return 0;
+}
+
+static double frame_rms(tracks_fit *T, int f, const poise_pose *pose) {
+    int n = frame_corners(T, f, T->corners);
+    poise_fk fk;
+    poise_fk_compute(&T->body, pose, &fk);
+    double ss = 0;
+    for (int i = 0; i < n; i++) {
+        double px[2];
+        poise_vec3 w = poise_xform_apply(fk.joint[T->corners[i].joint], T->corners[i].local);
+        poise_camera_project(&T->cams[T->corners[i].camera], w, px, NULL);
+        ss += (px[0] - T->corners[i].px[0]) * (px[0] - T->corners[i].px[0]) +
+              (px[1] - T->corners[i].px[1]) * (px[1] - T->corners[i].px[1]);
+    }
+    return n ? sqrt(ss / n) : INFINITY;
+}
+
+/* One pass over every frame in order. Frames with too few corners are skipped
+ * (flagged); the first good frame and the first after a gap of more than 3
+ * frames are initialised from their tags (and from the last pose, the better
+ * of the two kept). */
+static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *flagged, long *iters,
+                      poise_error *err) {
+    int last = -1, prev_ok = 0;
+    signed char held[POISE_DOF_COUNT] = {0};
+    for (int f = 0; f < T->nframes; f++) {
+        if (flagged[f]) {
+            prev_ok = 0;
+            continue;
+        }
+        int it = 0;
+        if (last < 0 || f - last > 3) {
+            poise_pose a;
+            if (init_frame(T, f, &a, err)) return -1;
+            memset(held, 0, sizeof held);
+            if (solve_frame(T, f, NULL, NULL, 1, &a, held, &it, err)) return -1;
+            if (last >= 0) {
+                poise_pose b = poses[last];
+                signed char hb[POISE_DOF_COUNT] = {0};
+                if (solve_frame(T, f, NULL, NULL, 1, &b, hb, &it, err)) return -1;
+                if (frame_rms(T, f, &b) < frame_rms(T, f, &a)) a = b, memcpy(held, hb, sizeof held);
+            }
+            poses[f] = a;
+            prev_ok = 1;
+        } else {
+            poses[f] = poses[last];
+            int smooth = prev_ok >= 2 && last == f - 1;
+            if (solve_frame(T, f, smooth ? &poses[f - 1] : NULL, smooth ? &poses[f - 2] : NULL, 0,
+                            &poses[f], held, &it, err))
+                return -1;
+            prev_ok = last == f - 1 ? prev_ok + 1 : 1;
+        }
+        *iters += it;
+        last = f;
+    }
+    return 0;
+}
+
+/* Frames without a solve: interpolated between the nearest solved frames (root
+ * slerp, angles linear), held at the clip's ends. */
+static void bridge(tracks_fit *T, poise_pose *poses, const unsigned char *flagged) {
+    for (int f = 0; f < T->nframes; f++) {
+        if (!flagged[f]) continue;
+        int a = f - 1, b = f + 1;
+        while (a >= 0 && flagged[a])
+            a--;
+        while (b < T->nframes && flagged[b])
+            b++;
+        if (a < 0 && b >= T->nframes) continue;
+        if (a < 0) {
+            poses[f] = poses[b];
+        } else if (b >= T->nframes) {
+            poses[f] = poses[a];
+        } else {
+            double u = (double)(f - a) / (b - a);
+            poise_pose *p = &poses[f];
+            p->root_pos = poise_v3_lerp(poses[a].root_pos, poses[b].root_pos, u);
+            p->root_rot = poise_quat_slerp(poses[a].root_rot, poses[b].root_rot, u);
+            for (int i = 0; i < POISE_ANGLE_COUNT; i++)
+                p->angle[i] = (1 - u) * poses[a].angle[i] + u * poses[b].angle[i];
+        }
+    }
+}
+
+/* ---- calibration of the tag placements ---- */
+
+static int calibrate_placements(tracks_fit *T, const int *frames, int k, poise_pose *poses,
+                                poise_error *err) {
+    long max_obs = 0;
+    for (int i = 0; i < k; i++)
+        max_obs += 4 * T->count[frames[i]];
+    int *cam = malloc(sizeof *cam * (size_t)max_obs);
+    poise_xform *jw = malloc(sizeof *jw * (size_t)max_obs);
+    poise_vec3 *tc = malloc(sizeof *tc * (size_t)max_obs);
+    double(*px)[2] = malloc(sizeof *px * (size_t)max_obs);
+    poise_fk *fk = malloc(sizeof *fk * (size_t)k);
+    int rc = 0;
+    if (!cam || !jw || !tc || !px || !fk) {
+        rc = poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    for (int i = 0; i < k; i++)
+        poise_fk_compute(&T->body, &poses[i], &fk[i]);
+    for (int t = 0; t < T->ntags && !rc; t++) {
+        int n = 0;
+        for (int i = 0; i < k; i++) {
+            int f = frames[i];
+            for (long q = T->first[f]; q < T->first[f] + T->count[f]; q++) {
+                long d = T->order[q];
+                if (T->det_tag[d] != t) continue;
+                for (int c = 0; c < 4; c++) {
+                    cam[n] = T->det[d].camera;
+                    jw[n] = fk[i].joint[T->tags[t].joint];
+                    tc[n] = tag_corner(T->tags[t].size, c);
+                    px[n][0] = T->det[d].corners[c][0], px[n][1] = T->det[d].corners[c][1];
+                    n++;
+                }
+            }
+        }
+        if (n < 8) continue; /* seen in fewer than 2 calibration frames: keep nominal */
+        if (poise_ceres_fit_placement(T->cams, cam, jw, tc, (const double(*)[2])px, n,
+                                      T->opt->huber_px, &T->tags[t].pose, err))
+            rc = poise_error_prefix(err, "tag %d", T->tags[t].id);
+    }
+done:
+    free(cam), free(jw), free(tc), free(px), free(fk);
+    return rc;
+}
+
+static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
+                     poise_error *err) {
+    int good = 0;
+    for (int f = 0; f < T->nframes; f++)
+        good += !flagged[f];
+    int k = T->opt->calibration_frames < good ? T->opt->calibration_frames : good;
+    if (k < 2) return 0;
+    int *frames = malloc(sizeof *frames * (size_t)k);
+    poise_pose *cp = malloc(sizeof *cp * (size_t)k);
+    if (!frames || !cp) {
+        free(frames), free(cp);
+        return poise_error_set(err, "fit: out of memory");
+    }
+    for (int i = 0, g = 0, f = 0; f < T->nframes && i < k; f++) {
+        if (flagged[f]) continue;
+        if (g++ == (int)((double)i * (good - 1) / (k - 1) + 0.5))
+            frames[i] = f, cp[i] = poses[f], i++;
+    }
+    int rc = 0;
+    long total = 0;
+    for (int i = 0; i < k; i++)
+        total += 4 * T->count[frames[i]];
+    poise_ceres_corner *all = malloc(sizeof *all * (size_t)total);
+    int *frame_of = malloc(sizeof *frame_of * (size_t)total);
+    if (!all || !frame_of) rc = poise_error_set(err, "fit: out of memory");
+    for (int r = 0; r < T->opt->calibration_rounds && !rc; r++) {
+        if (T->opt->fit_proportions) {
+            /* Proportions with the poses, placements fixed. The corners' local
+             * positions are in their joint frames, so they hold under new lengths. */
+            int n = 0;
+            for (int i = 0; i < k; i++) {
+                int m = frame_corners(T, frames[i], all + n);
+                for (int q = 0; q < m; q++)
+                    frame_of[n + q] = i;
+                n += m;
+            }
+            poise_ceres_options o;
+            poise_ceres_options_default(&o);
+            o.max_iterations = 30;
+            o.function_tolerance = 1e-7;
+            rc = poise_ceres_calibrate_bones(&T->body, T->cams, all, frame_of, n, k,
+                                             T->opt->huber_px, &o, cp, NULL, err);
+            if (rc) break;
+        }
+        if (T->opt->fit_placements) rc = calibrate_placements(T, frames, k, cp, err);
+        for (int i = 0; i < k && !rc; i++) {
+            signed char held[POISE_DOF_COUNT] = {0};
+            rc = solve_frame(T, frames[i], NULL, NULL, 0, &cp[i], held, NULL, err);
+        }
+    }
+    free(frames), free(cp), free(all), free(frame_of);
+    return rc;
+}
+
+/* ---- metrics ---- */
+
+static int measure(tracks_fit *T, const poise_pose *poses, const unsigned char *flagged,
+                   poise_fit_tracks_result *res, poise_error *err) {
+    double *tss = calloc((size_t)T->ntags, sizeof *tss),
+           *css = calloc((size_t)T->ncam, sizeof *css);
+    long *tn = calloc((size_t)T->ntags, sizeof *tn), *cn = calloc((size_t)T->ncam, sizeof *cn);
+    if (!tss || !css || !tn || !cn) {
+        free(tss), free(css), free(tn), free(cn);
+        return poise_error_set(err, "fit: out of memory");
+    }
+    double ss = 0;
+    long n = 0;
+    for (int f = 0; f < T->nframes; f++) {
+        if (flagged[f]) continue;
+        poise_fk fk;
+        poise_fk_compute(&T->body, &poses[f], &fk);
+        for (long q = T->first[f]; q < T->first[f] + T->count[f]; q++) {
+            long d = T->order[q];
+            int t = T->det_tag[d], cam = T->det[d].camera;
+            for (int c = 0; c < 4; c++) {
+                poise_vec3 local =
+                    poise_xform_apply(T->tags[t].pose, tag_corner(T->tags[t].size, c));
+                poise_vec3 w = poise_xform_apply(fk.joint[T->tags[t].joint], local);
+                double px[2];
+                poise_camera_project(&T->cams[cam], w, px, NULL);
+                double e = (px[0] - T->det[d].corners[c][0]) * (px[0] - T->det[d].corners[c][0]) +
+                           (px[1] - T->det[d].corners[c][1]) * (px[1] - T->det[d].corners[c][1]);
+                ss += e, n++;
+                tss[t] += e, tn[t]++;
+                css[cam] += e, cn[cam]++;
+            }
+        }
+    }
+    res->rms_px = n ? sqrt(ss / n) : NAN;
+    res->corners_used = n;
+    res->tag_rms_px = malloc(sizeof *res->tag_rms_px * (size_t)T->ntags);
+    res->camera_rms_px = malloc(sizeof *res->camera_rms_px * (size_t)T->ncam);
+    if (res->tag_rms_px && res->camera_rms_px) {
+        for (int t = 0; t < T->ntags; t++)
+            res->tag_rms_px[t] = tn[t] ? sqrt(tss[t] / tn[t]) : NAN;
+        for (int c = 0; c < T->ncam; c++)
+            res->camera_rms_px[c] = cn[c] ? sqrt(css[c] / cn[c]) : NAN;
+    }
+    free(tss), free(css), free(tn), free(cn);
+    if (!res->tag_rms_px || !res->camera_rms_px) return poise_error_set(err, "fit: out of memory");
+    return 0;
+}
+
+/* ---- entry ---- */
+
+static int validate(tracks_fit *T, long ndet, poise_error *err) {
+    if (ndet < 1) return poise_error_set(err, "fit: the tracks hold no detection");
+    if (T->ncam < 1) return poise_error_set(err, "fit: the rig has no camera");
+    if (T->ntags < 1) return poise_error_set(err, "fit: the layout has no tag");
+    for (int t = 0; t < T->ntags; t++) {
+        if (T->tags[t].joint < 0 || T->tags[t].joint >= POISE_JOINT_COUNT || !(T->tags[t].size > 0))
+            return poise_error_set(err, "fit: layout tag %d: bad segment or size", T->tags[t].id);
+        for (int u = 0; u < t; u++)
+            if (T->tags[u].id == T->tags[t].id)
+                return poise_error_set(err, "fit: layout: tag id %d appears twice", T->tags[t].id);
+    }
+    for (int c = 0; c < T->ncam; c++)
+        if (poise_camera_validate(&T->cams[c], err))
+            return poise_error_prefix(err, "fit: rig camera %d (%s)", c, T->cams[c].name);
+    for (long d = 0; d < ndet; d++) {
+        const poise_fit_detection *D = &T->det[d];
+        if (D->camera < 0 || D->camera >= T->ncam)
+            return poise_error_set(err,
+                                   "fit: detection %ld (frame %d, tag %d) names camera %d but the "
+                                   "rig has %d camera(s)",
+                                   d, D->frame, D->tag_id, D->camera, T->ncam);
+        if (D->frame < 0 || D->frame >= T->nframes)
+            return poise_error_set(err, "fit: detection %ld: frame %d outside 0..%d", d, D->frame,
+                                   T->nframes - 1);
+        int t = -1;
+        for (int u = 0; u < T->ntags && t < 0; u++)
+            if (T->tags[u].id == D->tag_id) t = u;
+        if (t < 0)
+            return poise_error_set(err,
+                                   "fit: detection %ld (frame %d, camera %d) is tag %d, which the "
+                                   "layout does not place on any segment",
+                                   d, D->frame, D->camera, D->tag_id);
+        T->det_tag[d] = t;
+        for (int c = 0; c < 4; c++)
+            if (!isfinite(D->corners[c][0]) || !isfinite(D->corners[c][1]))
+                return poise_error_set(err, "fit: detection %ld: corner %d is not finite", d, c);
+    }
+    return 0;
+}
+
+int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
+                     const poise_camera *cameras, int ncameras, const poise_fit_tag *tags,
+                     int ntags, const poise_fit_tracks_options *opt_in,
+                     poise_fit_tracks_result *res, poise_error *err) {
+    double t0 = fit_now_s();
+    memset(res, 0, sizeof *res);
+    poise_fit_tracks_options opt;
+    if (opt_in)
+        opt = *opt_in;
+    else
+        poise_fit_tracks_options_default(&opt);
+    if (nframes < 1) return poise_error_set(err, "fit: no frames");
+    tracks_fit T;
+    memset(&T, 0, sizeof T);
+    T.det = det, T.cams = cameras, T.ncam = ncameras, T.ntags = ntags, T.nframes = nframes;
+    T.opt = &opt;
+    T.tags = malloc(sizeof *T.tags * (size_t)(ntags > 0 ? ntags : 1));
+    T.det_tag = malloc(sizeof *T.det_tag * (size_t)(ndet > 0 ? ndet : 1));
+    T.first = calloc((size_t)nframes, sizeof *T.first);
+    T.count = calloc((size_t)nframes, sizeof *T.count);
+    T.order = malloc(sizeof *T.order * (size_t)(ndet > 0 ? ndet : 1));
+    poise_pose *poses = calloc((size_t)nframes, sizeof *poses);
+    unsigned char *flagged = calloc((size_t)nframes, 1);
+    int rc = -1;
+    if (!T.tags || !T.det_tag || !T.first || !T.count || !T.order || !poses || !flagged) {
+        poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    if (ntags > 0) memcpy(T.tags, tags, sizeof *T.tags * (size_t)ntags);
+    if (validate(&T, ndet, err)) goto done;
+    if (poise_body_init(&T.body, opt.height, err)) goto done;
+    /* Detections by frame (counting sort, stable). */
+    long maxc = 0;
+    for (long d = 0; d < ndet; d++)
+        T.count[det[d].frame]++;
+    for (int f = 1; f < nframes; f++)
+        T.first[f] = T.first[f - 1] + T.count[f - 1];
+    {
+        long *fill = calloc((size_t)nframes, sizeof *fill);
+        if (!fill) {
+            poise_error_set(err, "fit: out of memory");
+            goto done;
+        }
+        for (long d = 0; d < ndet; d++)
+            T.order[T.first[det[d].frame] + fill[det[d].frame]++] = d;
+        free(fill);
+    }
+    for (int f = 0; f < nframes; f++) {
+        if (T.count[f] > maxc) maxc = T.count[f];
+        flagged[f] = 4 * T.count[f] < opt.min_corners;
+        res->nflagged += flagged[f];
+    }
+    if (res->nflagged == nframes) {
+        poise_error_set(err, "fit: no frame has %d observed corners (the most: %ld)",
+                        opt.min_corners, 4 * maxc);
+        goto done;
+    }
+    T.corners = malloc(sizeof *T.corners * (size_t)(4 * maxc));
+    if (!T.corners) {
+        poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    long iters = 0;
+    if (opt.fit_placements || opt.fit_proportions) {
+        double tc = fit_now_s();
+        if (track_pass(&T, poses, flagged, &iters, err)) goto done;
+        if (calibrate(&T, poses, flagged, err)) goto done;
+        res->calibration_time_s = fit_now_s() - tc;
+        iters = 0;
+    }
+    if (track_pass(&T, poses, flagged, &iters, err)) goto done;
+    bridge(&T, poses, flagged);
+    if (measure(&T, poses, flagged, res, err)) goto done;
+    res->body = T.body;
+    res->nframes = nframes;
+    res->poses = poses, poses = NULL;
+    res->flagged = flagged, flagged = NULL;
+    res->ntags = ntags;
+    res->tags = T.tags, T.tags = NULL;
+    res->ncameras = ncameras;
+    res->mean_iterations = (double)iters / (nframes - res->nflagged);
+    res->time_s = fit_now_s() - t0;
+    rc = 0;
+done:
+    free(T.tags), free(T.det_tag), free(T.first), free(T.count), free(T.order), free(T.corners);
+    free(poses), free(flagged);
+    if (rc) poise_fit_tracks_result_free(res);
+    return rc;
+}

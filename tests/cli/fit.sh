@@ -1,0 +1,212 @@
+#!/usr/bin/env bash
+# CLI behaviour of `poise fit --clip` and `poise eval`:
+# - fit a real clip (Bandai walk, CMU 3dsMax 131_01 trimmed) to the canonical
+#   body: the output has the source's frame count and frame time, the report
+#   carries the documented keys and a median joint error <= 20 mm;
+# - canonical -> canonical refit: fitting our own output again and comparing with
+#   poise eval gives MPJPE <= 1 mm; eval --json has mpjpe_mm, angle_rms_deg,
+#   per_joint_mm (object by joint name);
+# - bad input gives one line "poise: error: ..." and no output file: a clip with
+#   nothing mappable, an unknown preset, missing -o, eval of clips with different
+#   frame counts, eval of a non-canonical clip, both --clip and --tracks;
+# - tracks: synth studio4 (30 frames) -> poise track -> poise fit --tracks with
+#   only what a user has (videos, rig, nominal layout): report keys, frame count,
+#   MPJPE against truth.bvh printed and bounded (<= 60 mm: the issue's 5 mm is NOT
+#   reached yet, see docs/fitting.md); 30% of detections dropped plus a 10-frame
+#   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
+#   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
+set -u
+POISE=${POISE_BIN:?run through ctest}
+DATA=${POISE_DATA:?}
+T=${POISE_TMP:?}/fit_cli
+PY=/usr/bin/python3
+rm -rf "$T" && mkdir -p "$T"
+fails=0
+checks=0
+fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
+ok() { checks=$((checks + 1)); }
+
+frames_of() { awk -F: '/^Frames/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
+frame_time_of() { awk -F: '/^Frame Time/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
+
+# 1. Real clips.
+WALK="$DATA/bandai-namco-motiondataset/dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.bvh"
+"$POISE" convert "$DATA/cmu-bvh11/resources/131_01.bvh" --frames 0:239 -o "$T/cmu.bvh" 2>"$T/conv.err" ||
+    fail "convert for the CMU clip: $(cat "$T/conv.err")"
+for src in "$WALK" "$T/cmu.bvh"; do
+    name=$(basename "$src" .bvh)
+    if ! "$POISE" fit --clip "$src" -o "$T/$name.fit.bvh" --report "$T/$name.json" 2>"$T/fit.err"; then
+        fail "fit $name: $(cat "$T/fit.err")"
+        continue
+    fi
+    [ -s "$T/fit.err" ] && fail "fit $name printed on stderr: $(cat "$T/fit.err")" || ok
+    [ "$(frames_of "$src")" = "$(frames_of "$T/$name.fit.bvh")" ] && ok ||
+        fail "$name: $(frames_of "$T/$name.fit.bvh") frames written for $(frames_of "$src")"
+    $PY - "$T/$name.json" "$(frame_time_of "$src")" "$(frame_time_of "$T/$name.fit.bvh")" <<'EOF' && ok || fail "$name report"
+import json, sys
+r = json.load(open(sys.argv[1]))
+for k in ("frames", "joint_error_median_mm", "joint_error_max_mm", "time_s", "per_joint_mm"):
+    assert k in r, k
+assert abs(float(sys.argv[2]) - float(sys.argv[3])) < 1e-9, (sys.argv[2], sys.argv[3])
+assert isinstance(r["per_joint_mm"], dict) and "knee_l" in r["per_joint_mm"]
+assert r["joint_error_median_mm"] <= 20.0, r["joint_error_median_mm"]
+print("%s: median %.2f mm, max %.1f mm, %.0f frames/s" % (sys.argv[1], r["joint_error_median_mm"],
+      r["joint_error_max_mm"], r["frames"] / r["time_s"]))
+EOF
+done
+
+# 2. Canonical -> canonical refit, measured by poise eval.
+A="$T/dataset-1_walk_normal_001.fit.bvh"
+if "$POISE" fit --clip "$A" -o "$T/refit.bvh" 2>"$T/refit.err"; then
+    ok
+    if "$POISE" eval "$A" "$T/refit.bvh" --json >"$T/eval.json" 2>"$T/eval.err"; then
+        $PY - "$T/eval.json" <<'EOF' && ok || fail "eval of the canonical refit"
+import json, sys
+r = json.load(open(sys.argv[1]))
+for k in ("mpjpe_mm", "angle_rms_deg", "per_joint_mm", "root_pos_mm"):
+    assert k in r, k
+assert isinstance(r["per_joint_mm"], dict) and "wrist_r" in r["per_joint_mm"]
+print("canonical refit: MPJPE %.4f mm, angle RMS %.3f deg" % (r["mpjpe_mm"], r["angle_rms_deg"]))
+assert r["mpjpe_mm"] <= 1.0, r["mpjpe_mm"]
+EOF
+    else
+        fail "eval: $(cat "$T/eval.err")"
+    fi
+    "$POISE" eval "$A" "$A" >"$T/eval.txt" 2>&1 && grep -q "MPJPE *0.000 mm" "$T/eval.txt" && ok ||
+        fail "eval of a clip with itself: $(cat "$T/eval.txt")"
+else
+    fail "refit: $(cat "$T/refit.err")"
+fi
+
+# 3. Bad input: one error line, exit non-zero, no output.
+expect_error() { # description, expected text, command...
+    local what=$1 text=$2
+    shift 2
+    rm -f "$T/bad.bvh"
+    if "$@" >"$T/bad.out" 2>"$T/bad.err"; then
+        fail "$what: exit 0"
+        return
+    fi
+    if [ "$(wc -l <"$T/bad.err")" -ne 1 ] || ! grep -q "^poise: error: " "$T/bad.err"; then
+        fail "$what: stderr is not one error line: $(cat "$T/bad.err")"
+        return
+    fi
+    grep -qi -- "$text" "$T/bad.err" || { fail "$what: message lacks '$text': $(cat "$T/bad.err")"; return; }
+    [ -e "$T/bad.bvh" ] && { fail "$what: output written"; return; }
+    echo "$what -> $(cat "$T/bad.err")"
+    ok
+}
+cat >"$T/nothing.bvh" <<'EOF'
+HIERARCHY
+ROOT box
+{
+	OFFSET 0 0 0
+	CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+	JOINT lid
+	{
+		OFFSET 0 10 0
+		CHANNELS 3 Zrotation Xrotation Yrotation
+		End Site
+		{
+			OFFSET 0 5 0
+		}
+	}
+}
+MOTION
+Frames: 2
+Frame Time: 0.0333333
+0 90 0 0 0 0 0 0 0
+0 90 0 0 0 0 10 0 0
+EOF
+expect_error "nothing mappable" "nothing to fit" "$POISE" fit --clip "$T/nothing.bvh" -o "$T/bad.bvh"
+expect_error "unknown preset" "preset\|map" "$POISE" fit --clip "$WALK" --map no-such-preset -o "$T/bad.bvh"
+expect_error "missing -o" "-o" "$POISE" fit --clip "$WALK"
+expect_error "clip and tracks" "either" "$POISE" fit --clip "$WALK" --tracks x.csv -o "$T/bad.bvh"
+expect_error "missing source" "no-such.bvh" "$POISE" fit --clip "$T/no-such.bvh" -o "$T/bad.bvh"
+"$POISE" convert "$A" --frames 0:9 -o "$T/short.bvh" 2>/dev/null
+expect_error "eval frame mismatch" "frames" "$POISE" eval "$A" "$T/short.bvh"
+expect_error "eval of a non-canonical clip" "canonical" "$POISE" eval "$WALK" "$A"
+expect_error "eval with one clip" "TEST.bvh" "$POISE" eval "$A"
+
+# 4. Tracks: synth -> track -> fit.
+S="$T/studio4"
+if "$POISE" synth "$POISE_SOURCE_DIR/data-synthetic/scenes/studio4.json" -o "$S" --frames 30 \
+    --no-calibration 2>"$T/synth.err" &&
+    "$POISE" track --rig "$S/rig.json" "$S/cam0.avi" "$S/cam1.avi" "$S/cam2.avi" "$S/cam3.avi" \
+        -o "$S/tracks.csv" 2>"$T/track.err"; then
+    if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
+        -o "$S/fit.bvh" --report "$S/fit.json" 2>"$T/fitt.err"; then
+        ok
+        "$POISE" eval "$S/truth.bvh" "$S/fit.bvh" --json >"$S/eval.json" 2>"$T/evalt.err" || fail "eval tracks fit"
+        $PY - "$S/fit.json" "$S/eval.json" <<'EOF' && ok || fail "tracks fit report / accuracy"
+import json, sys
+r, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+for k in ("frames", "reprojection_rms_px", "flagged_frames", "time_s", "per_camera_rms_px",
+          "per_tag_rms_px", "placements", "body"):
+    assert k in r, k
+assert r["frames"] == 30, r["frames"]
+print("studio4 (30 frames): MPJPE %.1f mm, angle RMS %.2f deg, reprojection RMS %.3f px, "
+      "%d flagged, %.0f frames/s" % (e["mpjpe_mm"], e["angle_rms_deg"], r["reprojection_rms_px"],
+                                     len(r["flagged_frames"]), r["frames"] / r["time_s"]))
+assert e["mpjpe_mm"] <= 60.0, e["mpjpe_mm"]
+assert r["reprojection_rms_px"] < 2.0, r["reprojection_rms_px"]
+EOF
+    else
+        fail "fit --tracks: $(cat "$T/fitt.err")"
+    fi
+    # 30% of the detections dropped at random (seeded) and frames 10..19 removed.
+    $PY - "$S/tracks.csv" "$S/dropped.csv" <<'EOF'
+import random, sys
+random.seed(3)
+out = open(sys.argv[2], "w")
+for line in open(sys.argv[1]):
+    if line.startswith("#") or line.startswith("frame"):
+        out.write(line)
+        continue
+    f = int(line.split(",")[0])
+    if 10 <= f <= 19 or random.random() < 0.3:
+        continue
+    out.write(line)
+EOF
+    if "$POISE" fit --tracks "$S/dropped.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
+        -o "$S/fitd.bvh" --report "$S/fitd.json" 2>"$T/fitd.err" &&
+        "$POISE" eval "$S/truth.bvh" "$S/fitd.bvh" --json >"$S/evald.json"; then
+        $PY - "$S/fitd.json" "$S/evald.json" "$S/eval.json" <<'EOF' && ok || fail "dropped detections"
+import json, sys
+r, e, base = (json.load(open(p)) for p in sys.argv[1:4])
+flagged = set(r["flagged_frames"])
+assert set(range(10, 20)) <= flagged, sorted(flagged)
+print("30%% dropped + 10-frame gap: MPJPE %.1f mm (full tracks %.1f mm), %d frames flagged"
+      % (e["mpjpe_mm"], base["mpjpe_mm"], len(flagged)))
+assert e["mpjpe_mm"] <= 100.0, e["mpjpe_mm"]
+EOF
+    else
+        fail "fit of dropped tracks: $(cat "$T/fitd.err")"
+    fi
+    # Bad tracks.
+    head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),([0-9]+),[0-9]+,/\1,\2,999,/' >"$T/badtag.csv"
+    expect_error "unknown tag" "999" "$POISE" fit --tracks "$T/badtag.csv" --rig "$S/rig.json" \
+        --layout "$S/layout.json" -o "$T/bad.bvh"
+    head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),[0-9]+,/\1,7,/' >"$T/badcam.csv"
+    expect_error "unknown camera" "camera" "$POISE" fit --tracks "$T/badcam.csv" --rig "$S/rig.json" \
+        --layout "$S/layout.json" -o "$T/bad.bvh"
+    grep -E '^(#|frame)' "$S/tracks.csv" >"$T/empty.csv"
+    expect_error "empty tracks" "no detection" "$POISE" fit --tracks "$T/empty.csv" --rig "$S/rig.json" \
+        --layout "$S/layout.json" -o "$T/bad.bvh"
+    $PY - "$S/rig.json" "$T/badrig.json" <<'EOF'
+import json, sys
+r = json.load(open(sys.argv[1]))
+r["cameras"][0]["R"] = [1, 0, 0, 0, 2, 0, 0, 0, 1]
+json.dump(r, open(sys.argv[2], "w"))
+EOF
+    expect_error "inconsistent rig" "rotation\|R" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$T/badrig.json" --layout "$S/layout.json" -o "$T/bad.bvh"
+else
+    fail "synth/track: $(cat "$T/synth.err" "$T/track.err" 2>/dev/null)"
+fi
+
+"$POISE" fit --help | grep -q "usage: poise fit" && ok || fail "fit --help"
+"$POISE" eval --help | grep -q "usage: poise eval" && ok || fail "eval --help"
+
+echo "fit cli: $checks passed, $fails failed"
+[ "$fails" -eq 0 ]
