@@ -19,7 +19,7 @@ void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->calibration_frames = 20;
     o->calibration_rounds = 3;
     o->fit_placements = 1;
-    o->fit_proportions = 0;
+    o->fit_proportions = 1;
     o->huber_px = 2.0;
     o->smoothness = 50.0;
     o->min_corners = 12;
@@ -377,6 +377,8 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     int *frame_of = malloc(sizeof *frame_of * (size_t)total);
     if (!all || !frame_of) rc = poise_error_set(err, "fit: out of memory");
     for (int r = 0; r < T->opt->calibration_rounds && !rc; r++) {
+        if (T->opt->fit_placements) rc = calibrate_placements(T, frames, k, cp, err);
+        if (rc) break;
         if (T->opt->fit_proportions) {
             /* Proportions with the poses, placements fixed. The corners' local
              * positions are in their joint frames, so they hold under new lengths. */
@@ -393,9 +395,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             o.function_tolerance = 1e-7;
             rc = poise_ceres_calibrate_bones(&T->body, T->cams, all, frame_of, n, k,
                                              T->opt->huber_px, &o, cp, NULL, err);
-            if (rc) break;
         }
-        if (T->opt->fit_placements) rc = calibrate_placements(T, frames, k, cp, err);
         for (int i = 0; i < k && !rc; i++) {
             signed char held[POISE_DOF_COUNT] = {0};
             rc = solve_frame(T, frames[i], NULL, NULL, 0, &cp[i], held, NULL, err);

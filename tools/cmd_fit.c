@@ -52,8 +52,7 @@ static const char fit_help[] =
     "  --rig RIG.json        the cameras (poise calibrate)\n"
     "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement\n"
     "  --no-placements       keep the layout's nominal tag placements\n"
-    "  --proportions         also fit bone lengths (experimental: worse on studio4\n"
-    "                        so far, docs/fitting.md)\n"
+    "  --no-proportions      keep the height-scaled default bone lengths\n"
     "  --fps F               frame rate of the tracked videos (default 30): the\n"
     "                        output's frame time\n"
     "  -o, --output FILE     the fitted clip (canonical rig; written atomically)\n"
@@ -79,7 +78,7 @@ typedef struct fit_args {
     const char *clip, *map, *out, *report, *tracks, *rig, *layout;
     int unit; /* -1: detect */
     long threads;
-    int no_offsets, no_placements, proportions;
+    int no_offsets, no_placements, no_proportions;
     double fps;
 } fit_args;
 
@@ -102,8 +101,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
         } else if (!strcmp(s, "--no-placements")) {
             a->no_placements = 1;
             continue;
-        } else if (!strcmp(s, "--proportions")) {
-            a->proportions = 1;
+        } else if (!strcmp(s, "--no-proportions")) {
+            a->no_proportions = 1;
             continue;
         }
         if (!strcmp(s, "--clip"))
@@ -377,7 +376,7 @@ static int fit_tracks_main(const fit_args *a) {
     poise_fit_tracks_options opt;
     poise_fit_tracks_options_default(&opt);
     opt.fit_placements = !a->no_placements;
-    opt.fit_proportions = a->proportions;
+    opt.fit_proportions = !a->no_proportions;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
         cli_fail("%s: %s", a->tracks, err.message);

@@ -166,18 +166,17 @@ typedef struct poise_fit_tracks_options {
     /* Frames for subject calibration (default 20), spread over the frames with
      * enough observations. */
     int calibration_frames;
-    /* Alternation rounds of the calibration (bone lengths with the poses, then
-     * tag placements, then the poses again). Default 3. */
+    /* Alternation rounds of the calibration (tag placements, then bone lengths
+     * with the poses, then the poses again). Default 3. */
     int calibration_rounds;
     /* 1 (default): fit each tag's placement on its segment (6 DOF, from the
      * nominal layout). */
     int fit_placements;
-    /* 1: fit the lengths of the bones that carry joints (spine, neck,
-     * clavicles, arms, pelvis halves, legs), jointly with the calibration
-     * frames' poses (poise_ceres_calibrate_bones). Default 0: on studio4 it
-     * made MPJPE worse (31 mm vs 26.5 mm with the height-scaled lengths; see
-     * docs/fitting.md), so it stays opt-in until that is understood. Head, hand
-     * and foot lengths carry no tag frame and are never fitted. */
+    /* 1 (default): fit the lengths of the bones that carry joints (spine,
+     * neck, clavicles, arms, pelvis halves, legs) jointly with the calibration
+     * frames' poses (poise_ceres_calibrate_bones), after each round's
+     * placements. Head, hand and foot lengths carry no tag frame and keep the
+     * proportions of `height`; a bone no tag below it sees keeps its start. */
     int fit_proportions;
     /* Huber loss scale, pixels (default 2): corners further off than this
      * count linearly (a bad detection cannot drag the body). */
