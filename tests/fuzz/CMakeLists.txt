@@ -29,3 +29,33 @@ add_custom_target(fuzz_bvh_seeds
           ${CMAKE_SOURCE_DIR}/tests/bvh-malformed ${CMAKE_CURRENT_BINARY_DIR}/seeds
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/corpus
   COMMENT "BVH fuzz seeds from ${POISE_SHARED_DATA} and the malformed corpus")
+
+# ---- JSON configuration and canonical-clip parsers ----
+# One instrumented static library of the core, the camera/rig half of capture and
+# the synthetic-data sources (no OpenCV, apriltag or Ceres): each harness links
+# only the objects it needs.
+file(GLOB POISE_FUZZ_CORE_C CONFIGURE_DEPENDS ${POISE_CORE_DIR}/*.c)
+file(GLOB POISE_FUZZ_SYNTH_C CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/data-synthetic/*.c)
+add_library(poise_fuzz_lib STATIC ${POISE_FUZZ_CORE_C} ${POISE_FUZZ_SYNTH_C}
+            ${CMAKE_SOURCE_DIR}/capture/rig.c ${CMAKE_SOURCE_DIR}/capture/camera.c)
+target_include_directories(poise_fuzz_lib PUBLIC ${POISE_CORE_DIR} ${CMAKE_SOURCE_DIR}/capture
+                           ${CMAKE_SOURCE_DIR}/data-synthetic)
+target_compile_options(poise_fuzz_lib PRIVATE -g -O1 -fsanitize=fuzzer-no-link,address,undefined
+                       -fno-sanitize-recover=undefined)
+target_link_libraries(poise_fuzz_lib PUBLIC PkgConfig::JANSSON m)
+
+# Harness name -> the folder of hand-made seeds and regressions it reads
+# (tests/fuzz/regressions/<name>/); make_json_seeds.sh adds the real files.
+set(POISE_JSON_FUZZERS rig layout scene shape_set shape_params rigmap canonical_bvh edit)
+foreach(name ${POISE_JSON_FUZZERS})
+  add_executable(fuzz_${name} fuzz_${name}.c)
+  target_compile_options(fuzz_${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+                         -fno-sanitize-recover=undefined)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE poise_fuzz_lib)
+endforeach()
+
+add_custom_target(fuzz_json_seeds
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_json_seeds.sh ${CMAKE_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/seeds-json
+  COMMENT "Seeds for the JSON and canonical-BVH fuzzers from the source tree")
