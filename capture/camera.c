@@ -143,6 +143,18 @@ int poise_camera_validate(const poise_camera *cam, poise_error *err) {
                                cam->cx, cam->cy, cam->width, cam->height);
     for (int i = 0; i < 5; i++)
         if (!isfinite(cam->dist[i])) return poise_error_set(err, "dist[%d] is not finite", i);
+    /* Bounds far beyond any real lens (found by fuzz_rig: k2 = 5e84 passed and sent
+     * points a rounding error off the axis 1e10 pixels away). */
+    for (int i = 0; i < 5; i++) {
+        int tangential = i == 2 || i == 3;
+        double limit = tangential ? 1.0 : 1000.0;
+        if (fabs(cam->dist[i]) > limit)
+            return poise_error_set(err,
+                                   "dist[%d] = %g: expected |%s| <= %g (OpenCV order k1 k2 p1 p2 "
+                                   "k3; larger values describe no real lens)",
+                                   i, cam->dist[i],
+                                   (const char *[]){"k1", "k2", "p1", "p2", "k3"}[i], limit);
+    }
     for (int i = 0; i < 9; i++)
         if (!isfinite(cam->R.m[i])) return poise_error_set(err, "R[%d] is not finite", i);
     poise_mat3 RRt = poise_mat3_mul(cam->R, poise_mat3_transpose(cam->R));
