@@ -77,8 +77,6 @@ int poise_canonical_clip(const poise_body *b, const poise_pose *poses, int nfram
                 J->channels[n++] = POISE_CH_ZPOS;
             }
             static const poise_channel rot[3] = {POISE_CH_ZROT, POISE_CH_XROT, POISE_CH_YROT};
-            static const int axis[3] = {2, 0, 1};
-            (void)axis;
             for (int a = 0; a < 3; a++)
                 J->channels[n++] = rot[a]; /* every joint: Z X Y, missing axes stay 0 */
             J->nchannels = n;
@@ -127,8 +125,8 @@ int poise_canonical_clip(const poise_body *b, const poise_pose *poses, int nfram
     return 0;
 }
 
-int poise_canonical_poses(const poise_clip *clip, poise_pose *poses, poise_error *err) {
-    int idx[POISE_JOINT_COUNT];
+/* Clip joint index of every canonical joint, found by name. */
+static int find_joints(const poise_clip *clip, int idx[POISE_JOINT_COUNT], poise_error *err) {
     for (int j = 0; j < POISE_JOINT_COUNT; j++) {
         idx[j] = poise_clip_find_joint(clip, poise_joint_name(j));
         if (idx[j] < 0)
@@ -137,6 +135,12 @@ int poise_canonical_poses(const poise_clip *clip, poise_pose *poses, poise_error
                                    "(convert it with the fit first)",
                                    poise_joint_name(j));
     }
+    return 0;
+}
+
+int poise_canonical_poses(const poise_clip *clip, poise_pose *poses, poise_error *err) {
+    int idx[POISE_JOINT_COUNT];
+    if (find_joints(clip, idx, err)) return -1;
     poise_xform *world = malloc(sizeof(poise_xform) * (size_t)clip->njoints);
     if (!world) return poise_error_set(err, "out of memory");
     for (int f = 0; f < clip->nframes; f++) {
@@ -149,6 +153,45 @@ int poise_canonical_poses(const poise_clip *clip, poise_pose *poses, poise_error
             poise_pose_set_joint_rotation(p, j, poise_clip_local(clip, f, idx[j]).rot);
     }
     free(world);
+    return 0;
+}
+
+/* Offsets and end offsets of a body from the clip (metres); the root's rest
+ * position from the legs when the clip's root OFFSET is 0 0 0 (see the header). */
+static void read_offsets(const poise_clip *clip, const int idx[POISE_JOINT_COUNT], poise_body *b) {
+    double s = poise_unit_scale_m(clip->unit);
+    for (int j = 0; j < POISE_JOINT_COUNT; j++) {
+        const double *o = clip->joints[idx[j]].offset;
+        b->offset[j] = poise_v3(o[0] * s, o[1] * s, o[2] * s);
+    }
+    for (int e = 0; e < POISE_END_COUNT; e++) {
+        int parent = idx[poise_end_site_parent(e)];
+        for (int k = 0; k < clip->njoints; k++)
+            if (clip->joints[k].is_end_site && clip->joints[k].parent == parent) {
+                const double *o = clip->joints[k].offset;
+                b->end_offset[e] = poise_v3(o[0] * s, o[1] * s, o[2] * s);
+            }
+    }
+    if (poise_v3_norm(b->offset[POISE_PELVIS]) == 0)
+        b->offset[POISE_PELVIS].y =
+            -(b->offset[POISE_HIP_L].y + b->offset[POISE_KNEE_L].y + b->offset[POISE_ANKLE_L].y +
+              b->end_offset[POISE_END_TOE_L].y);
+}
+
+int poise_canonical_body(const poise_clip *clip, poise_body *b, poise_error *err) {
+    int idx[POISE_JOINT_COUNT];
+    if (find_joints(clip, idx, err)) return -1;
+    /* Twice: the clip's rest height first, then the defaults (foot monitor
+     * points, mass) of a body of that height under the clip's offsets. */
+    poise_body tmp;
+    if (poise_body_init(&tmp, 1.7, err)) return -1;
+    read_offsets(clip, idx, &tmp);
+    double H = poise_body_rest_height(&tmp);
+    if (poise_body_init(&tmp, H, err)) return poise_error_prefix(err, "canonical rig"), -1;
+    read_offsets(clip, idx, &tmp);
+    tmp.height = poise_body_rest_height(&tmp);
+    poise_body_update_mass(&tmp);
+    *b = tmp;
     return 0;
 }
 

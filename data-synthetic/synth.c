@@ -10,7 +10,7 @@
 #include <time.h>
 
 #include "calib.h"
-#include "canonical_motion.h"
+#include "poise/canonical_bvh.h"
 #include "layout.h"
 #include "poise/atomic_file.h"
 #include "poise/bvh.h"
@@ -167,7 +167,7 @@ static int truth_motion(const poise_scene *s, int nframes, const char *path, poi
     for (int f = 0; f < nframes; f++)
         if (poise_motion_sample(&s->motion, &s->body, f / s->fps, &poses[f], err)) return -1;
     poise_clip clip;
-    if (poise_canonical_clip_from_poses(&s->body, poses, nframes, 1.0 / s->fps, &clip, err))
+    if (poise_canonical_clip(&s->body, poses, nframes, 1.0 / s->fps, POISE_UNIT_CM, &clip, err))
         return -1;
     int rc = poise_bvh_write(path, &clip, NULL, err);
     poise_clip_free(&clip);
@@ -176,7 +176,7 @@ static int truth_motion(const poise_scene *s, int nframes, const char *path, poi
     poise_bvh_read_options_default(&ro);
     ro.unit = POISE_UNIT_CM;
     if (poise_bvh_read(path, &ro, &clip, err)) return -1;
-    rc = clip.nframes == nframes ? poise_canonical_poses_from_clip(&clip, poses, err)
+    rc = clip.nframes == nframes ? poise_canonical_poses(&clip, poses, err)
                                  : poise_error_set(err, "%s: read back %d frames, wrote %d", path,
                                                    clip.nframes, nframes);
     poise_clip_free(&clip);

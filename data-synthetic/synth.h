@@ -5,7 +5,7 @@
  *   rig.json              the true cameras (capture/poise/rig.h format)
  *   layout.json           the nominal tag layout (layout.h format)
  *   placements_true.json  the true tag placements (same format)
- *   truth.bvh             the true motion on the canonical rig (canonical_motion.h)
+ *   truth.bvh             the true motion on the canonical rig (poise/canonical_bvh.h)
  *   truth_corners.csv     every tag in every camera and frame: the track format
  *                         frame,camera,tag_id,x0,y0,x1,y1,x2,y2,x3,y3,margin plus
  *                         `visible`; pixels in OpenCV pixel-centre convention,

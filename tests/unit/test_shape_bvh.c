@@ -1,6 +1,7 @@
 /* The canonical BVH rig: solved poses -> clip -> BVH file -> clip -> poses gives
  * the same joint positions (every joint and end site within 1e-6 m), the rig has
- * the documented layout, and a non-canonical clip is refused by name. */
+ * the documented layout, the body's proportions read back, and a non-canonical
+ * clip is refused by name. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -72,6 +73,26 @@ int main(void) {
                worst, worst_angle);
     CHECK(worst < 1e-6, "positions survive the round trip (%g m)", worst);
     CHECK(worst_angle < 1e-6, "angles survive the round trip (%g rad)", worst_angle);
+    /* Proportions back from the file: every offset and end offset of the body
+     * (1.68 m, so not poise_body_init's default 1.7), its height and mass. */
+    poise_body got;
+    CHECK(poise_canonical_body(&clip, &got, &err) == 0, "%s", err.message);
+    double off_err = 0;
+    for (int j = 0; j < POISE_JOINT_COUNT; j++)
+        off_err = fmax(off_err, poise_v3_dist(got.offset[j], body.offset[j]));
+    for (int e = 0; e < POISE_END_COUNT; e++)
+        off_err = fmax(off_err, poise_v3_dist(got.end_offset[e], body.end_offset[e]));
+    check_note("body from the canonical BVH: offsets within %.2e m, height %.6f m (body %.6f)",
+               off_err, got.height, body.height);
+    CHECK(off_err < 1e-9, "offsets read back (%g m)", off_err);
+    CHECK(fabs(got.height - poise_body_rest_height(&body)) < 1e-9, "height from the rest pose");
+    poise_fk fa, fb;
+    poise_pose rest;
+    poise_pose_rest(&body, &rest);
+    poise_fk_compute(&body, &rest, &fa);
+    poise_fk_compute(&got, &rest, &fb);
+    CHECK(poise_v3_dist(poise_body_com(&body, &fa), poise_body_com(&got, &fb)) < 1e-9,
+          "same mass model (rest COM)");
     /* A clip missing a canonical joint is refused by name. */
     free(clip.joints[4].name); /* joint 4 is head */
     clip.joints[4].name = malloc(8);

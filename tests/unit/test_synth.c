@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "canonical_motion.h"
+#include "poise/canonical_bvh.h"
 #include "check.h"
 #include "layout.h"
 #include "poise/bvh.h"
@@ -116,8 +116,8 @@ static void check_consistency(const char *dir, const truth_row *rows, int nrows)
     CHECK(clip.nframes == FRAMES, "truth.bvh has %d frames", clip.nframes);
     poise_body body;
     poise_pose *poses = calloc((size_t)clip.nframes, sizeof *poses);
-    CHECK(poise_canonical_body_from_clip(&clip, &body, &err) == 0, "%s", err.message);
-    CHECK(poise_canonical_poses_from_clip(&clip, poses, &err) == 0, "%s", err.message);
+    CHECK(poise_canonical_body(&clip, &body, &err) == 0, "%s", err.message);
+    CHECK(poise_canonical_poses(&clip, poses, &err) == 0, "%s", err.message);
     CHECK(nrows == FRAMES * rig.ncameras * lay.ntags, "%d rows, expected %d", nrows,
           FRAMES * rig.ncameras * lay.ntags);
     double worst = 0;
