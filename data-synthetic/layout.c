@@ -93,6 +93,16 @@ int poise_layout_parse(const char *text, size_t len, const char *name, poise_lay
                         "family name '%s' is too long", family);
         goto fail;
     }
+    /* AprilTag family names are letters and digits (tag36h11, tagStandard41h12);
+     * anything else (quotes, backslashes: found by fuzz_layout) would also break
+     * poise_layout_format's JSON */
+    for (const char *c = family; *c; c++)
+        if (!((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+              *c == '_' || *c == '-')) {
+            poise_jdoc_fail(&doc, poise_jdoc_value_at(&doc, root, "family"), err,
+                            "family name must be letters, digits, '_' or '-' (e.g. tag36h11)");
+            goto fail;
+        }
     tags = json_object_get(root, "tags");
     if (!json_is_array(tags)) {
         poise_jdoc_fail(&doc, tags ? poise_jdoc_value_at(&doc, root, "tags") : doc.containers[0].at,
