@@ -3,59 +3,22 @@
 
 #include <math.h>
 
+#include "ik_util.h"
+
 static int shoulder_joint(int side) {
     return side == POISE_RIGHT ? POISE_SHOULDER_R : POISE_SHOULDER_L;
-}
-
-/* Rotation taking the orthonormal pair (l1, l2) to (w1, w2). */
-static poise_quat pair_rotation(poise_vec3 l1, poise_vec3 l2, poise_vec3 w1, poise_vec3 w2) {
-    poise_vec3 l3 = poise_v3_cross(l1, l2), w3 = poise_v3_cross(w1, w2);
-    poise_vec3 L[3] = {l1, l2, l3}, W[3] = {w1, w2, w3};
-    poise_mat3 R;
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) {
-            double s = 0;
-            for (int k = 0; k < 3; k++)
-                s += poise_v3_get(W[k], r) * poise_v3_get(L[k], c);
-            R.m[3 * r + c] = s;
-        }
-    return poise_mat3_to_quat(R);
-}
-
-static double wrap_pi(double a) {
-    while (a > POISE_PI)
-        a -= 2 * POISE_PI;
-    while (a <= -POISE_PI)
-        a += 2 * POISE_PI;
-    return a;
-}
-
-static double excess(double v, double lo, double hi) {
-    return v < lo ? lo - v : v > hi ? v - hi : 0.0;
 }
 
 /* Writes the shoulder's local rotation q as X/Y/Z angles, choosing of the two
  * equivalent ZXY solutions the one least outside the limits (ties: the smaller
  * angles). Returns the remaining excess (rad). */
 static double set_shoulder(poise_pose *pose, int sh, poise_quat q) {
-    double e[3]; /* z, x, y */
-    poise_quat_to_euler(q, POISE_ORDER_ZXY, e);
-    double alt[3] = {wrap_pi(e[0] + POISE_PI), wrap_pi(POISE_PI - e[1]), wrap_pi(e[2] + POISE_PI)};
-    int dx = poise_joint_dof(sh, 0), dy = poise_joint_dof(sh, 1), dz = poise_joint_dof(sh, 2);
-    double lo[3], hi[3]; /* in z, x, y order */
-    poise_dof_limits(dz, &lo[0], &hi[0]);
-    poise_dof_limits(dx, &lo[1], &hi[1]);
-    poise_dof_limits(dy, &lo[2], &hi[2]);
-    double v0 = 0, v1 = 0, m0 = 0, m1 = 0;
-    for (int i = 0; i < 3; i++) {
-        v0 += excess(e[i], lo[i], hi[i]), v1 += excess(alt[i], lo[i], hi[i]);
-        m0 += fabs(e[i]), m1 += fabs(alt[i]);
-    }
-    const double *best = (v1 < v0 - 1e-12 || (fabs(v1 - v0) <= 1e-12 && m1 < m0)) ? alt : e;
-    pose->angle[dz - 6] = best[0];
-    pose->angle[dx - 6] = best[1];
-    pose->angle[dy - 6] = best[2];
-    return v1 < v0 ? v1 : v0;
+    double best[3], lo[3], hi[3]; /* z, x, y */
+    int dof[3];
+    double v = ik_zxy_within_limits(q, sh, best, lo, hi, dof);
+    for (int i = 0; i < 3; i++)
+        pose->angle[dof[i] - 6] = best[i];
+    return v;
 }
 
 static void elbow_range(int side, double *max_flex, double *min_flex) {
@@ -126,7 +89,7 @@ void poise_arm_solve_target(const poise_body *b, int side, const poise_xform *co
         poise_v3_add(poise_v3_scale(ax, cos(alpha)), poise_v3_scale(rho, sin(alpha)));
     poise_vec3 hinge = poise_v3_normalize(poise_v3_cross(ax, rho));
     poise_vec3 l_arm = poise_v3_normalize(b->offset[sh + 1]);
-    poise_quat U = pair_rotation(poise_v3(1, 0, 0), l_arm, hinge, up_arm);
+    poise_quat U = ik_pair_rotation(poise_v3(1, 0, 0), l_arm, hinge, up_arm);
 
     double viol = set_shoulder(pose, sh, poise_quat_mul(poise_quat_conj(collar->rot), U));
     pose->angle[poise_joint_dof(sh + 1, 0) - 6] = -flex;
@@ -166,9 +129,9 @@ void poise_arm_solve_free(const poise_body *b, int side, const poise_xform *coll
     } else {
         double lo, hi;
         poise_dof_limits(dz, &lo, &hi);
-        viol += excess(pose->angle[dz - 6], lo, hi);
+        viol += ik_excess(pose->angle[dz - 6], lo, hi);
         poise_dof_limits(dx, &lo, &hi);
-        viol += excess(pose->angle[dx - 6], lo, hi);
+        viol += ik_excess(pose->angle[dx - 6], lo, hi);
     }
     if (res) {
         arm_result(b, sh, collar, pose, res);

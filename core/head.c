@@ -4,16 +4,10 @@
 
 #include <math.h>
 
+#include "ik_util.h"
+
 void poise_head_options_default(poise_head_options *opt) {
     opt->neck_share = 0.4;
-}
-
-static double wrap_pi(double a) {
-    while (a > POISE_PI)
-        a -= 2 * POISE_PI;
-    while (a <= -POISE_PI)
-        a += 2 * POISE_PI;
-    return a;
 }
 
 static double vec_angle(poise_vec3 a, poise_vec3 b) {
@@ -23,18 +17,9 @@ static double vec_angle(poise_vec3 a, poise_vec3 b) {
 /* Sets a 3-DOF joint from a local rotation: of the two ZXY solutions the one
  * least outside the limits, then clamped. Returns how many DOFs were clamped. */
 static int set_joint_clamped(poise_pose *pose, int joint, poise_quat q) {
-    double e[3]; /* z, x, y */
-    poise_quat_to_euler(q, POISE_ORDER_ZXY, e);
-    double alt[3] = {wrap_pi(e[0] + POISE_PI), wrap_pi(POISE_PI - e[1]), wrap_pi(e[2] + POISE_PI)};
-    int dof[3] = {poise_joint_dof(joint, 2), poise_joint_dof(joint, 0), poise_joint_dof(joint, 1)};
-    double lo[3], hi[3], v0 = 0, v1 = 0;
-    for (int i = 0; i < 3; i++) {
-        poise_dof_limits(dof[i], &lo[i], &hi[i]);
-        v0 += e[i] < lo[i] ? lo[i] - e[i] : e[i] > hi[i] ? e[i] - hi[i] : 0;
-        v1 += alt[i] < lo[i] ? lo[i] - alt[i] : alt[i] > hi[i] ? alt[i] - hi[i] : 0;
-    }
-    const double *best = v1 < v0 ? alt : e;
-    int clamped = 0;
+    double best[3], lo[3], hi[3]; /* z, x, y */
+    int dof[3], clamped = 0;
+    ik_zxy_within_limits(q, joint, best, lo, hi, dof);
     for (int i = 0; i < 3; i++) {
         double v = best[i];
         if (v < lo[i]) v = lo[i], clamped++;

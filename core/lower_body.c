@@ -4,6 +4,8 @@
 
 #include <math.h>
 
+#include "ik_util.h"
+
 void poise_lower_body_options_default(poise_lb_options *opt) {
     opt->tradeoff = POISE_LB_KNEES_EXACT;
     opt->knee_weight = 1.0;
@@ -13,23 +15,6 @@ void poise_lower_body_options_default(poise_lb_options *opt) {
 
 static int hip_joint(int side) {
     return side == POISE_RIGHT ? POISE_HIP_R : POISE_HIP_L;
-}
-
-/* Rotation taking the orthonormal pair (l1, l2) to (w1, w2): W * L^T with the
- * third columns completed by cross products. Inputs must be unit and
- * orthogonal. */
-static poise_quat pair_rotation(poise_vec3 l1, poise_vec3 l2, poise_vec3 w1, poise_vec3 w2) {
-    poise_vec3 l3 = poise_v3_cross(l1, l2), w3 = poise_v3_cross(w1, w2);
-    poise_vec3 L[3] = {l1, l2, l3}, W[3] = {w1, w2, w3};
-    poise_mat3 R;
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) {
-            double s = 0;
-            for (int k = 0; k < 3; k++)
-                s += poise_v3_get(W[k], r) * poise_v3_get(L[k], c);
-            R.m[3 * r + c] = s;
-        }
-    return poise_mat3_to_quat(R);
 }
 
 /* Unit component of v perpendicular to unit n, or fallback when v is (nearly)
@@ -47,14 +32,6 @@ static poise_vec3 perp_unit(poise_vec3 v, poise_vec3 n, poise_vec3 fallback) {
         }
     }
     return poise_v3_scale(p, 1.0 / len);
-}
-
-static double wrap_pi(double a) {
-    while (a > POISE_PI)
-        a -= 2 * POISE_PI;
-    while (a <= -POISE_PI)
-        a += 2 * POISE_PI;
-    return a;
 }
 
 /* Ankle -> hip vector in the shank (knee) frame for a knee angle given by its
@@ -115,11 +92,11 @@ static int solve_ankle(poise_vec3 w, poise_vec3 u, double *ax, double *az) {
     if (c > 1.0) c = 1.0, clamped = 1;
     if (c < -1.0) c = -1.0, clamped = 1;
     double a = acos(c);
-    double b1 = wrap_pi(a - g), b2 = wrap_pi(-a - g);
+    double b1 = ik_wrap_pi(a - g), b2 = ik_wrap_pi(-a - g);
     double beta = fabs(b1) <= fabs(b2) ? b1 : b2;
     /* v = Rz(beta) w; Rx(alpha) turns (v.y, v.z) onto (u.y, u.z). */
     double vy = w.x * sin(beta) + w.y * cos(beta), vz = w.z;
-    double alpha = wrap_pi(atan2(u.z, u.y) - atan2(vz, vy));
+    double alpha = ik_wrap_pi(atan2(u.z, u.y) - atan2(vz, vy));
     *az = -beta;
     *ax = -alpha;
     return clamped;
@@ -262,7 +239,7 @@ void poise_lower_body_solve(const poise_body *b, const poise_lb_input *in,
     poise_vec3 l2 = perp_unit(poise_v3(0, 1, 0), hl, poise_v3(0, 0, 1));
     poise_vec3 up_d = poise_quat_rotate(Pd, l2);
     poise_vec3 w2 = perp_unit(up_d, hw, poise_quat_rotate(Pd, poise_v3(0, 0, 1)));
-    poise_quat P = pair_rotation(hl, l2, hw, w2);
+    poise_quat P = ik_pair_rotation(hl, l2, hw, w2);
     pose->root_rot = P;
     pose->root_pos = poise_v3_sub(p_rh, poise_quat_rotate(P, b->offset[rhip]));
 
