@@ -14,6 +14,12 @@
 #include "poise/video.h"
 #include "synth_internal.h"
 
+/* Height of the floor board's printed face above the floor (m): a board on 5 mm foam.
+ * At 1 mm the floor's checker showed through the board's white margins (depth
+ * interpolation over the 50 m floor triangles), and only 10-13 of its 48 tags were
+ * detected from studio4's cameras; at 5 mm, 36-39. */
+#define FLOOR_BOARD_HEIGHT 0.005
+
 static char *join(const char *dir, const char *name) {
     size_t n = strlen(dir) + strlen(name) + 2;
     char *s = malloc(n);
@@ -174,12 +180,12 @@ int poise_synth_calibration(const poise_scene *s, const char *out_dir, uint64_t 
     if (poise_atomic_commit(&csv, err)) goto done_subs;
     csv.fp = NULL;
 
-    /* Floor board: lying face up, centred on the world origin, 1 mm above the floor. */
+    /* Floor board: lying face up, centred on the world origin, FLOOR_BOARD_HEIGHT up. */
     double W, H;
     board_extent(&floor, &W, &H);
     poise_mat3 Rf = poise_board_floor_rotation();
     poise_xform fpose = {poise_mat3_to_quat(Rf), poise_v3(0, 0, 0)};
-    fpose.pos = poise_v3_sub(poise_v3(0, 0.001, 0),
+    fpose.pos = poise_v3_sub(poise_v3(0, FLOOR_BOARD_HEIGHT, 0),
                              poise_quat_rotate(fpose.rot, poise_v3(0.5 * W, 0.5 * H, 0)));
     free(path), path = join(dir, "floor_pose.json");
     if (!path || write_floor_pose(path, fpose, err)) goto done_subs;

@@ -15,7 +15,7 @@
  *   floor_pose.json         {"R": [9], "t": [3]}: world = R * board + t for the floor
  *                           board (board frame of board.h; R maps board x -> world
  *                           X, board y -> world Z, board z -> world -Y; t puts the
- *                           board's centre at the world origin, 1 mm above the floor)
+ *                           board's centre at the world origin, 5 mm above the floor)
  * The true cameras are ../rig.json. Board files default to the built-in boards
  * (5 x 7 tags of 6 cm, ids from 200; floor 6 x 8 tags of 15 cm, ids from 300). */
 #ifndef POISE_CALIB_H

@@ -45,6 +45,9 @@ static const char calibrate_help[] =
     "  --max-views N           views per camera for intrinsics (default 50)\n"
     "  --fix-k3                hold k3 = 0 (few views, or a mild lens)\n"
     "  --threads N             detection threads (default 2)\n"
+    "  --decimate D            detector decimation (default 1: full resolution, the\n"
+    "                          most accurate corners; 2 is ~2x faster)\n"
+    "  --refine-edges 0|1      detector edge refinement (default 0)\n"
     "  --report FILE           JSON report: per camera intrinsics, rms_px, per view\n"
     "                          RMS, flagged views and why, warnings\n"
     "  -h, --help              this text\n"
@@ -176,7 +179,8 @@ static json_t *report_json(const poise_calib_report *rep, const poise_rig *rig, 
 int cmd_calibrate(int argc, char **argv) {
     const char *out = NULL, *board_path = NULL, *floor_board_path = NULL, *names = NULL,
                *intr_path = NULL, *report = NULL;
-    long ccols = 0, crows = 0, every = 1, max_views = 50, threads = 2, floor_frame = -1;
+    long ccols = 0, crows = 0, every = 1, max_views = 50, threads = 2, floor_frame = -1,
+         decimate = 1, refine_edges = 0;
     double square = 0, floor_height = 0;
     int images = 0, sync = 0, fix_k3 = 0, in_floor = 0, rc = 0;
     const char **inputs = calloc((size_t)argc, sizeof *inputs),
@@ -227,6 +231,10 @@ int cmd_calibrate(int argc, char **argv) {
             fix_k3 = 1;
         } else if (!strcmp(a, "--threads") && has) {
             rc = cli_parse_int(a, argv[++i], 1, 64, &threads);
+        } else if (!strcmp(a, "--decimate") && has) {
+            rc = cli_parse_int(a, argv[++i], 1, 8, &decimate);
+        } else if (!strcmp(a, "--refine-edges") && has) {
+            rc = cli_parse_int(a, argv[++i], 0, 1, &refine_edges);
         } else if (!strcmp(a, "--report") && has) {
             report = argv[++i];
         } else if (a[0] == '-' && a[1]) {
@@ -340,6 +348,11 @@ int cmd_calibrate(int argc, char **argv) {
     to.threads = (int)threads;
     to.frame_step = (int)every;
     to.tag.family = board.family;
+    /* Full resolution and no edge refinement: the detector's most accurate corners
+     * (AprilTag's own reference settings; refine-edges biases hard edges by up to
+     * ~0.2 px). On studio4 this halves the focal-length error of decimate 2. */
+    to.tag.decimate = (double)decimate;
+    to.tag.refine_edges = (int)refine_edges;
     for (int c = 0; c < ncams; c++) {
         cin[c].name = cam_names[c];
         if (board.type == POISE_BOARD_CHESSBOARD) {

@@ -22,7 +22,7 @@ cams=$($PY -c "import json; print(' '.join(c['name'] for c in json.load(open('$T
 vids=""; floors=""
 for c in $cams; do vids="$vids $C/$c.avi"; floors="$floors $C/floor_$c.png"; done
 "$P" calibrate --board "$C/board.json" $vids --floor $floors --floor-board "$C/floor_board.json" \
-  --floor-height 0.001 --names "$(echo $cams | tr ' ' ,)" -o "$T/rig.json" --report "$T/report.json" >"$T/out.txt" 2>"$T/err.txt"; rc=$?
+  --floor-height 0.005 --names "$(echo $cams | tr ' ' ,)" -o "$T/rig.json" --report "$T/report.json" >"$T/out.txt" 2>"$T/err.txt"; rc=$?
 cat "$T/out.txt" "$T/err.txt"
 check "calibrate exits 0" "[ $rc -eq 0 ]"
 check "prints rms_px per camera" "grep -q 'rms_px' '$T/out.txt'"
@@ -41,12 +41,13 @@ for e, t, r in zip(est, tru, rep['cameras']):
     dpp = math.hypot(e['cx'] - t['cx'], e['cy'] - t['cy'])
     print("%s: fx %+.3f%%, principal point %.2f px, centre %.2f mm, rotation %.3f deg, rms_px %.3f"
           % (e['name'], dfx, dpp, dc, ang, r['rms_px']))
-    # single floor still per camera: extrinsics are one PnP, so a few mm
-    ok &= abs(dfx) < 0.3 and dpp < 2 and dc < 10 and ang < 0.3 and r['rms_px'] < 0.5
+    # issue 5: focal 0.3 %, principal point 2 px, extrinsics 2 mm and 0.1 deg
+    # (measured: +0.04 %, 0.3 px, 0.6 mm, 0.03 deg with the bundle and the 5 mm floor board)
+    ok &= abs(dfx) < 0.3 and dpp < 2 and dc < 2 and ang < 0.1 and r['rms_px'] < 0.5
 sys.exit(0 if ok else 1)
 PYEOF
 rc=$?; cat "$T/cmp.txt"
-check "synthetic camera recovered (focal 0.3%, pp 2 px, pose)" "[ $rc -eq 0 ]"
+check "synthetic camera recovered (focal 0.3%, pp 2 px, 2 mm, 0.1 deg)" "[ $rc -eq 0 ]"
 
 # OpenCV's real chessboard photos: converges, RMS reported
 "$P" calibrate --chessboard 9x6 --square 0.025 --images "$POISE_DATA"/opencv-chessboard/data/left0*.jpg \

@@ -298,11 +298,9 @@ static void exact_rig(void) {
         CHECK_NEAR(e->fy / g->fy, 1.0, 0.003, "fy relative");
         CHECK_NEAR(e->cx, g->cx, 2.0, "cx (px)");
         CHECK_NEAR(e->cy, g->cy, 2.0, "cy (px)");
-        /* Issue 5 asks for 0.2 px; with intrinsics from cv::calibrateCamera on 50 views
-         * and held fixed in the joint solve we measure 0.25-0.45 px (worst at the image
-         * corners). Refining intrinsics in the joint solve over all views is the known
-         * next step; until then this guards the present level. */
-        CHECK_NEAR(worst_px, 0.0, 0.5, "true model over the image (px)");
+        /* Issue 5: 0.2 px. Measured 0.07-0.16 px with the bundle adjustment (intrinsics
+         * refined over all views); 0.25-0.45 px with calibrateCamera's intrinsics held. */
+        CHECK_NEAR(worst_px, 0.0, 0.2, "true model over the image (px)");
         CHECK_NEAR(poise_v3_dist(ce, cg), 0.0, 0.002, "camera centre (m)");
         CHECK_NEAR(ang, 0.0, 0.1, "camera rotation (deg)");
     }
