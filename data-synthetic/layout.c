@@ -341,35 +341,44 @@ typedef struct suit_entry {
     poise_vec3 dir; /* outward direction in the joint frame (projected off the axis) */
     poise_vec3 up;  /* preferred bitmap-up direction */
     double size;    /* black square, metres */
+    double tilt;    /* normal turned towards the axis end b, radians (0: on the surface) */
 } suit_entry;
 
 #define V(x, y, z)                                                                                 \
     { x, y, z }
 static const suit_entry suit[] = {
-    {POISE_PELVIS, 0.5, V(0, 0, 1), V(0, 1, 0), 0.12},
-    {POISE_PELVIS, 0.5, V(0, 0, -1), V(0, 1, 0), 0.12},
-    {POISE_ABDOMEN, 0.5, V(0, 0, 1), V(0, 1, 0), 0.10},
-    {POISE_CHEST, 0.5, V(0, 0, 1), V(0, 1, 0), 0.14},
-    {POISE_CHEST, 0.5, V(0, 0, -1), V(0, 1, 0), 0.14},
-    {POISE_HEAD, 0.45, V(0, 0, 1), V(0, 1, 0), 0.08},
-    {POISE_HEAD, 0.45, V(1, 0, 0), V(0, 1, 0), 0.08},
-    {POISE_HEAD, 0.45, V(-1, 0, 0), V(0, 1, 0), 0.08},
-    {POISE_SHOULDER_L, 0.45, V(1, 0, 0), V(0, 1, 0), 0.07},
-    {POISE_SHOULDER_L, 0.45, V(0, 0, 1), V(0, 1, 0), 0.07},
-    {POISE_SHOULDER_R, 0.45, V(-1, 0, 0), V(0, 1, 0), 0.07},
-    {POISE_SHOULDER_R, 0.45, V(0, 0, 1), V(0, 1, 0), 0.07},
-    {POISE_ELBOW_L, 0.5, V(1, 0, 0), V(0, 1, 0), 0.06},
-    {POISE_ELBOW_R, 0.5, V(-1, 0, 0), V(0, 1, 0), 0.06},
-    {POISE_WRIST_L, 0.4, V(1, 0, 0), V(0, 1, 0), 0.05},
-    {POISE_WRIST_R, 0.4, V(-1, 0, 0), V(0, 1, 0), 0.05},
-    {POISE_HIP_L, 0.4, V(0, 0, 1), V(0, 1, 0), 0.10},
-    {POISE_HIP_L, 0.45, V(1, 0, 0), V(0, 1, 0), 0.10},
-    {POISE_HIP_R, 0.4, V(0, 0, 1), V(0, 1, 0), 0.10},
-    {POISE_HIP_R, 0.45, V(-1, 0, 0), V(0, 1, 0), 0.10},
-    {POISE_KNEE_L, 0.35, V(0, 0, 1), V(0, 1, 0), 0.08},
-    {POISE_KNEE_R, 0.35, V(0, 0, 1), V(0, 1, 0), 0.08},
-    {POISE_ANKLE_L, 0.55, V(0, 1, 0), V(0, 0, 1), 0.06},
-    {POISE_ANKLE_R, 0.55, V(0, 1, 0), V(0, 0, 1), 0.06},
+    {POISE_PELVIS, 0.5, V(0, 0, 1), V(0, 1, 0), 0.12, 0},
+    {POISE_PELVIS, 0.5, V(0, 0, -1), V(0, 1, 0), 0.12, 0},
+    {POISE_ABDOMEN, 0.5, V(0, 0, 1), V(0, 1, 0), 0.10, 0},
+    {POISE_CHEST, 0.5, V(0, 0, 1), V(0, 1, 0), 0.14, 0},
+    {POISE_CHEST, 0.5, V(0, 0, -1), V(0, 1, 0), 0.14, 0},
+    {POISE_HEAD, 0.45, V(0, 0, 1), V(0, 1, 0), 0.08, 0},
+    {POISE_HEAD, 0.45, V(1, 0, 0), V(0, 1, 0), 0.08, 0},
+    {POISE_HEAD, 0.45, V(-1, 0, 0), V(0, 1, 0), 0.08, 0},
+    {POISE_SHOULDER_L, 0.45, V(1, 0, 0), V(0, 1, 0), 0.07, 0},
+    {POISE_SHOULDER_L, 0.45, V(0, 0, 1), V(0, 1, 0), 0.07, 0},
+    {POISE_SHOULDER_R, 0.45, V(-1, 0, 0), V(0, 1, 0), 0.07, 0},
+    {POISE_SHOULDER_R, 0.45, V(0, 0, 1), V(0, 1, 0), 0.07, 0},
+    {POISE_ELBOW_L, 0.5, V(1, 0, 0), V(0, 1, 0), 0.06, 0},
+    {POISE_ELBOW_R, 0.5, V(-1, 0, 0), V(0, 1, 0), 0.06, 0},
+    {POISE_WRIST_L, 0.4, V(1, 0, 0), V(0, 1, 0), 0.05, 0},
+    {POISE_WRIST_R, 0.4, V(-1, 0, 0), V(0, 1, 0), 0.05, 0},
+    /* Thighs: front high, front-lateral low (a purely lateral tag hides behind
+     * the hanging arm from a side camera). */
+    {POISE_HIP_L, 0.25, V(0, 0, 1), V(0, 1, 0), 0.10, 0},
+    {POISE_HIP_L, 0.72, V(1, 0, 0.8), V(0, 1, 0), 0.10, 0},
+    {POISE_HIP_R, 0.25, V(0, 0, 1), V(0, 1, 0), 0.10, 0},
+    {POISE_HIP_R, 0.72, V(-1, 0, 0.8), V(0, 1, 0), 0.10, 0},
+    /* Shins: front, large enough to decode from the far side of the room. */
+    {POISE_KNEE_L, 0.3, V(0, 0, 1), V(0, 1, 0), 0.09, 0},
+    {POISE_KNEE_R, 0.3, V(0, 0, 1), V(0, 1, 0), 0.09, 0},
+    /* Feet: on the instep, forward of the shank and tilted 35 deg towards the
+     * toe so a camera at head height sees it less obliquely; then (ids after the
+     * rest, so older ids keep their place) a heel plate facing back. */
+    {POISE_ANKLE_L, 0.62, V(0, 1, 0), V(0, 0, 1), 0.08, 35 * POISE_DEG},
+    {POISE_ANKLE_R, 0.62, V(0, 1, 0), V(0, 0, 1), 0.08, 35 * POISE_DEG},
+    {POISE_ANKLE_L, 0.0, V(0, 0, -1), V(0, 1, 0), 0.07, 0},
+    {POISE_ANKLE_R, 0.0, V(0, 0, -1), V(0, 1, 0), 0.07, 0},
 };
 #undef V
 #define SUIT_COUNT ((int)(sizeof suit / sizeof suit[0]))
@@ -401,6 +410,9 @@ int poise_layout_default(const poise_body *body, int first_id, double size_scale
         if (poise_v3_norm(d) < 1e-6) d = e->dir; /* direction along the axis: the end cap */
         d = poise_v3_normalize(d);
         poise_vec3 centre = poise_v3_madd(poise_v3_lerp(c->a, c->b, e->along), d, c->radius);
+        if (e->tilt != 0)
+            d = poise_v3_normalize(
+                poise_v3_add(poise_v3_scale(d, cos(e->tilt)), poise_v3_scale(axis, sin(e->tilt))));
         poise_xform pose = poise_layout_pose_from(centre, d, e->up);
         double half = 0.5 * t->size + poise_layout_backing(t->size);
         t->pose = lift_to_surface(caps, n, pose, half, 0.002);

@@ -133,7 +133,7 @@ S="$T/studio4"
 if "$POISE" synth "$POISE_SOURCE_DIR/data-synthetic/scenes/studio4.json" -o "$S" --frames 30 \
     --no-calibration 2>"$T/synth.err" &&
     "$POISE" track --rig "$S/rig.json" "$S/cam0.avi" "$S/cam1.avi" "$S/cam2.avi" "$S/cam3.avi" \
-        -o "$S/tracks.csv" 2>"$T/track.err"; then
+        --decimate 1 -o "$S/tracks.csv" 2>"$T/track.err"; then
     if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
         -o "$S/fit.bvh" --report "$S/fit.json" 2>"$T/fitt.err"; then
         ok
