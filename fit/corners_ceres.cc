@@ -397,3 +397,215 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
     return 0;
 }
+
+namespace {
+
+// One corner with the pose, the bone lengths and its tag's placement (rotation
+// vector w on the left of the start rotation qt, translation) as parameters.
+class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB, 6> {
+  public:
+    SubjectCornerCost(const poise_body *base, const poise_camera *cam, const poise_ceres_corner &c,
+                      poise_quat q0, poise_quat qt)
+        : base_(base), cam_(cam), c_(c), q0_(q0), qt_(qt) {}
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        poise_body b = *base_;
+        poise_vec3 dir[kNB];
+        for (int i = 0; i < kNB; i++) {
+            poise_vec3 &o = b.offset[kBoneJoint[i]];
+            dir[i] = poise_v3_normalize(o);
+            o = poise_v3_scale(dir[i], p[1][i]);
+        }
+        poise_pose pose;
+        params_to_pose(p[0], q0_, &pose);
+        poise_fk fk;
+        poise_fk_compute(&b, &pose, &fk);
+        const double *tp = p[2];
+        poise_quat qtag = poise_quat_mul(poise_ceres::rotvec_quat(tp), qt_);
+        poise_vec3 v = poise_quat_rotate(qtag, c_.local); // corner offset from the tag origin
+        poise_vec3 local = poise_v3_add(v, poise_vec3{tp[3], tp[4], tp[5]});
+        const poise_xform &X = fk.joint[c_.joint];
+        poise_vec3 w = poise_xform_apply(X, local);
+        double px[2], Jp[6];
+        if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
+        r[0] = px[0] - c_.px[0];
+        r[1] = px[1] - c_.px[1];
+        if (!J) return true;
+        if (J[0]) {
+            double Jw[3 * POISE_DOF_COUNT], Jl[9];
+            poise_fk_jacobian(&b, &pose, &fk, c_.joint, w, Jw);
+            left_jacobian(p[0] + 3, Jl);
+            root_columns_to_r(Jl, Jw);
+            for (int row = 0; row < 2; row++)
+                for (int d = 0; d < POISE_DOF_COUNT; d++)
+                    J[0][row * POISE_DOF_COUNT + d] = Jp[3 * row] * Jw[d] +
+                                                      Jp[3 * row + 1] * Jw[POISE_DOF_COUNT + d] +
+                                                      Jp[3 * row + 2] * Jw[2 * POISE_DOF_COUNT + d];
+        }
+        if (J[1]) {
+            for (int i = 0; i < kNB; i++) {
+                poise_vec3 g{0, 0, 0};
+                int cj = kBoneJoint[i];
+                if (is_ancestor_or_self(cj, c_.joint))
+                    g = poise_quat_rotate(fk.joint[poise_joint_parent(cj)].rot, dir[i]);
+                for (int row = 0; row < 2; row++)
+                    J[1][row * kNB + i] =
+                        Jp[3 * row] * g.x + Jp[3 * row + 1] * g.y + Jp[3 * row + 2] * g.z;
+            }
+        }
+        if (J[2]) {
+            // d local / d w = -[v]x Jl(w) (left perturbation); d local / d t = I;
+            // world: rotated by the joint's rotation.
+            double Jl[9];
+            left_jacobian(tp, Jl);
+            const double S[9] = {0, v.z, -v.y, -v.z, 0, v.x, v.y, -v.x, 0}; // -[v]x
+            double L[3][6];
+            for (int a = 0; a < 3; a++)
+                for (int c = 0; c < 3; c++) {
+                    double s = 0;
+                    for (int m = 0; m < 3; m++)
+                        s += S[3 * a + m] * Jl[3 * m + c];
+                    L[a][c] = s;
+                    L[a][3 + c] = a == c ? 1.0 : 0.0;
+                }
+            for (int c = 0; c < 6; c++) {
+                poise_vec3 g = poise_quat_rotate(X.rot, poise_vec3{L[0][c], L[1][c], L[2][c]});
+                for (int row = 0; row < 2; row++)
+                    J[2][row * 6 + c] =
+                        Jp[3 * row] * g.x + Jp[3 * row + 1] * g.y + Jp[3 * row + 2] * g.z;
+            }
+        }
+        return true;
+    }
+
+  private:
+    const poise_body *base_;
+    const poise_camera *cam_;
+    poise_ceres_corner c_;
+    poise_quat q0_, qt_;
+};
+
+// prior_px * ((t - t_nominal) / sigma_pos, log(q qnominal^-1) / sigma_rot), with
+// the rotation offset linearised about the start (w is small: a few degrees).
+class PlacementNominalPrior : public ceres::SizedCostFunction<6, 6> {
+  public:
+    PlacementNominalPrior(const double *w0, poise_vec3 t0, double wp, double wr)
+        : t0_(t0), wp_(wp), wr_(wr) {
+        std::memcpy(w0_, w0, sizeof w0_);
+    }
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        for (int i = 0; i < 3; i++)
+            r[i] = wr_ * (p[0][i] - w0_[i]);
+        r[3] = wp_ * (p[0][3] - t0_.x), r[4] = wp_ * (p[0][4] - t0_.y),
+        r[5] = wp_ * (p[0][5] - t0_.z);
+        if (J && J[0])
+            for (int i = 0; i < 36; i++)
+                J[0][i] = i % 7 == 0 ? (i < 21 ? wr_ : wp_) : 0.0;
+        return true;
+    }
+
+  private:
+    double w0_[3];
+    poise_vec3 t0_;
+    double wp_, wr_;
+};
+
+} // namespace
+
+extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camera *cameras,
+                                             const poise_ceres_corner *corners, const int *frame_of,
+                                             const int *tag_of, int n, int k,
+                                             poise_xform *placements, const poise_xform *nominal,
+                                             int ntags, double sigma_pos_m, double sigma_rot_rad,
+                                             double prior_px, double huber_px,
+                                             const poise_ceres_options *opt, poise_pose *poses,
+                                             poise_ceres_summary *summary, poise_error *err) {
+    poise_ceres::quiet();
+    auto t0 = std::chrono::steady_clock::now();
+    if (n < 1 || k < 1 || ntags < 1) return poise_error_set(err, "subject calibration: no corners");
+    if (!(sigma_pos_m > 0) || !(sigma_rot_rad > 0))
+        return poise_error_set(err, "subject calibration: prior sigmas must be positive");
+    poise_ceres_options o = poise_ceres::options_or_default(opt);
+    std::vector<double> x(static_cast<size_t>(k) * POISE_DOF_COUNT);
+    std::vector<poise_quat> q0(k);
+    for (int f = 0; f < k; f++)
+        poise_ceres::pose_to_params(poses[f], &x[static_cast<size_t>(f) * POISE_DOF_COUNT], &q0[f]);
+    double len[kNB];
+    for (int i = 0; i < kNB; i++)
+        len[i] = poise_body_length(body, kBones[i]);
+    // Placements: rotation vector relative to the start rotation, translation.
+    std::vector<double> tp(static_cast<size_t>(ntags) * 6);
+    std::vector<poise_quat> qt(ntags);
+    for (int t = 0; t < ntags; t++) {
+        qt[t] = poise_quat_normalize(placements[t].rot);
+        double *q = &tp[static_cast<size_t>(t) * 6];
+        q[0] = q[1] = q[2] = 0;
+        q[3] = placements[t].pos.x, q[4] = placements[t].pos.y, q[5] = placements[t].pos.z;
+    }
+    ceres::Problem::Options po;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    ceres::HuberLoss loss(huber_px);
+    poise_body base = *body;
+    for (int i = 0; i < n; i++) {
+        int f = frame_of[i], t = tag_of[i];
+        if (f < 0 || f >= k || t < 0 || t >= ntags)
+            return poise_error_set(err, "subject calibration: bad frame or tag index");
+        problem.AddResidualBlock(
+            new SubjectCornerCost(&base, &cameras[corners[i].camera], corners[i], q0[f], qt[t]),
+            huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len,
+            &tp[static_cast<size_t>(t) * 6]);
+    }
+    for (int f = 0; f < k; f++) {
+        double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+        if (problem.HasParameterBlock(xf)) poise_ceres::set_angle_bounds(&problem, xf);
+    }
+    for (int t = 0; t < ntags; t++) {
+        double *q = &tp[static_cast<size_t>(t) * 6];
+        if (!problem.HasParameterBlock(q)) continue;
+        // exp(w) qt = nominal at w = log(nominal qt^-1) (to first order in the
+        // offset: the prior's rotation residual is w minus that).
+        poise_vec3 wl = quat_log(poise_quat_mul(nominal[t].rot, poise_quat_conj(qt[t])));
+        double wn[3] = {wl.x, wl.y, wl.z};
+        problem.AddResidualBlock(new PlacementNominalPrior(wn, nominal[t].pos,
+                                                           prior_px / sigma_pos_m,
+                                                           prior_px / sigma_rot_rad),
+                                 nullptr, q);
+    }
+    struct LengthPrior : public ceres::SizedCostFunction<kNB, kNB> {
+        double start[kNB];
+        bool Evaluate(double const *const *p, double *r, double **J) const override {
+            for (int i = 0; i < kNB; i++)
+                r[i] = 1000.0 * (p[0][i] - start[i]);
+            if (J && J[0])
+                for (int i = 0; i < kNB * kNB; i++)
+                    J[0][i] = i % (kNB + 1) == 0 ? 1000.0 : 0.0;
+            return true;
+        }
+    };
+    auto *lp = new LengthPrior;
+    std::memcpy(lp->start, len, sizeof len);
+    problem.AddResidualBlock(lp, nullptr, len);
+    for (int i = 0; i < kNB; i++) {
+        problem.SetParameterLowerBound(len, i, 0.5 * len[i] + 1e-4);
+        problem.SetParameterUpperBound(len, i, 1.5 * len[i] + 1e-3);
+    }
+    ceres::Solver::Options so;
+    poise_ceres::base_options(o, &so);
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    ceres::Solver::Summary s;
+    ceres::Solve(so, &problem, &s);
+    if (!s.IsSolutionUsable())
+        return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
+    for (int f = 0; f < k; f++)
+        params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);
+    for (int i = 0; i < kNB; i++)
+        poise_body_set_length(body, kBones[i], len[i], nullptr);
+    for (int t = 0; t < ntags; t++) {
+        const double *q = &tp[static_cast<size_t>(t) * 6];
+        placements[t].rot =
+            poise_quat_normalize(poise_quat_mul(poise_ceres::rotvec_quat(q), qt[t]));
+        placements[t].pos = poise_vec3{q[3], q[4], q[5]};
+    }
+    poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
+    return 0;
+}

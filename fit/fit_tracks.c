@@ -41,9 +41,10 @@ typedef struct tracks_fit {
     const poise_fit_detection *det;
     const poise_camera *cams;
     int ncam, ntags, nframes;
-    poise_fit_tag *tags; /* working placements */
-    int *det_tag;        /* detection -> tag index */
-    long *first, *count; /* per frame: detections det_order[first .. first + count) */
+    poise_fit_tag *tags;          /* working placements */
+    const poise_fit_tag *nominal; /* the layout as given */
+    int *det_tag;                 /* detection -> tag index */
+    long *first, *count;          /* per frame: detections det_order[first .. first + count) */
     long *order;
     const poise_fit_tracks_options *opt;
     poise_body body;
@@ -376,6 +377,45 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     poise_ceres_corner *all = malloc(sizeof *all * (size_t)total);
     int *frame_of = malloc(sizeof *frame_of * (size_t)total);
     if (!all || !frame_of) rc = poise_error_set(err, "fit: out of memory");
+    if (!rc && T->opt->fit_placements && T->opt->fit_proportions) {
+        /* One problem: poses, lengths and placements, placements held near the
+         * nominal layout (sigma 2 cm, 3 deg, against 0.5 px corners). */
+        int *tag_of = malloc(sizeof *tag_of * (size_t)(total > 0 ? total : 1));
+        poise_xform *place = malloc(sizeof *place * (size_t)T->ntags);
+        poise_xform *nominal = malloc(sizeof *nominal * (size_t)T->ntags);
+        if (!tag_of || !place || !nominal) rc = poise_error_set(err, "fit: out of memory");
+        int n = 0;
+        for (int i = 0; i < k && !rc; i++) {
+            int f = frames[i];
+            for (long q = T->first[f]; q < T->first[f] + T->count[f]; q++) {
+                long d = T->order[q];
+                int t = T->det_tag[d];
+                for (int c = 0; c < 4; c++, n++) {
+                    all[n].camera = T->det[d].camera;
+                    all[n].joint = T->tags[t].joint;
+                    all[n].local = tag_corner(T->tags[t].size, c);
+                    all[n].px[0] = T->det[d].corners[c][0], all[n].px[1] = T->det[d].corners[c][1];
+                    frame_of[n] = i, tag_of[n] = t;
+                }
+            }
+        }
+        for (int t = 0; t < T->ntags && !rc; t++)
+            place[t] = T->tags[t].pose, nominal[t] = T->nominal[t].pose;
+        if (!rc) {
+            poise_ceres_options o;
+            poise_ceres_options_default(&o);
+            o.max_iterations = 50;
+            o.function_tolerance = 1e-8;
+            rc = poise_ceres_calibrate_subject(&T->body, T->cams, all, frame_of, tag_of, n, k,
+                                               place, nominal, T->ntags, 0.02, 3 * POISE_DEG, 0.5,
+                                               T->opt->huber_px, &o, cp, NULL, err);
+        }
+        for (int t = 0; t < T->ntags && !rc; t++)
+            T->tags[t].pose = place[t];
+        free(tag_of), free(place), free(nominal);
+        free(frames), free(cp), free(all), free(frame_of);
+        return rc;
+    }
     for (int r = 0; r < T->opt->calibration_rounds && !rc; r++) {
         if (T->opt->fit_placements) rc = calibrate_placements(T, frames, k, cp, err);
         if (rc) break;
@@ -512,6 +552,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     memset(&T, 0, sizeof T);
     T.det = det, T.cams = cameras, T.ncam = ncameras, T.ntags = ntags, T.nframes = nframes;
     T.opt = &opt;
+    T.nominal = tags;
     T.tags = malloc(sizeof *T.tags * (size_t)(ntags > 0 ? ntags : 1));
     T.det_tag = malloc(sizeof *T.det_tag * (size_t)(ndet > 0 ? ndet : 1));
     T.first = calloc((size_t)nframes, sizeof *T.first);

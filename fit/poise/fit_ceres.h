@@ -116,6 +116,24 @@ int poise_ceres_calibrate_bones(poise_body *body, const struct poise_camera *cam
                                 int k, double huber_px, const poise_ceres_options *opt,
                                 poise_pose *poses, poise_ceres_summary *summary, poise_error *err);
 
+/* Subject calibration in one problem: k frames' poses, the bone lengths of
+ * poise_ceres_calibrate_bones and every tag's 6-DOF placement (tag frame ->
+ * joint frame), jointly from tag corners with a Huber loss (huber_px), plus a
+ * prior pulling each placement towards nominal[t]: residual
+ * prior_px * (translation offset / sigma_pos_m, rotation offset / sigma_rot_rad),
+ * i.e. one sigma of misplacement costs as much as a prior_px corner miss.
+ * corners[i].local is the corner in its TAG's frame (not the joint's);
+ * corners[i].joint the tag's joint; tag_of[i] in [0, ntags); frame_of[i] in [0,
+ * k). placements[ntags] in/out, poses[k] in/out (limits as Ceres bounds), *body
+ * in/out. Sparse (SPARSE_NORMAL_CHOLESKY). 0 on success. */
+int poise_ceres_calibrate_subject(poise_body *body, const struct poise_camera *cameras,
+                                  const poise_ceres_corner *corners, const int *frame_of,
+                                  const int *tag_of, int n, int k, poise_xform *placements,
+                                  const poise_xform *nominal, int ntags, double sigma_pos_m,
+                                  double sigma_rot_rad, double prior_px, double huber_px,
+                                  const poise_ceres_options *opt, poise_pose *poses,
+                                  poise_ceres_summary *summary, poise_error *err);
+
 /* Tag placement: the rigid transform P (tag frame -> joint frame) minimising
  * sum huber(|project(cam, X_joint * P * c) - px|^2) over observations: for each i,
  * cam index camera[i], the joint's world transform joint_world[i], corner c =
