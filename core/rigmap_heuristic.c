@@ -100,6 +100,7 @@ static void push_segmented(tokens *tk, const char *s, size_t n) {
     }
     int best[MAXN + 1], from[MAXN + 1];
     best[0] = 0;
+    from[0] = -1; /* read when n == 0 */
     for (size_t i = 1; i <= n; i++) {
         best[i] = 1 << 20;
         from[i] = -1;
