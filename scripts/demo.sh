@@ -1,27 +1,78 @@
 #!/usr/bin/env bash
-# The main job, end to end, on a real clip: set-up (packages + build), then
-# `poise info` on a Bandai Namco walk, `poise convert` of it, and `poise info` on
-# what we wrote. Output goes to out/demo/ (git-ignored).
+# The main job, end to end, on synthetic data with exact ground truth:
+#   set-up (packages + build) -> render the studio4 capture (4 cameras wearing
+#   AprilTags) -> track the tags -> fit the canonical body with Ceres -> restyle
+#   the fitted clip with two shape sets -> before/after contact sheets -> a short
+#   summary (accuracy against the truth, time per stage).
+# Everything lands in one folder (default out/demo/), named at the end.
 #
-#   scripts/demo.sh [CLIP.bvh]
+#   scripts/demo.sh [OUT_DIR]
 #
-# POISE_DATA: third-party data (default ../shared/data beside the project).
+# Environment: POISE_DEMO_FRAMES (default 240 = 8 s of the studio4 motion),
+# POISE_BUILD_DIR (default build), POISE_SKIP_SETUP=1 to skip the set-up.
 set -euo pipefail
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${POISE_BUILD_DIR:-build}"
 case "$build" in /*) ;; *) build="$src/$build" ;; esac
-data="${POISE_DATA:-$src/../shared/data}"
-clip="${1:-$data/bandai-namco-motiondataset/dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.bvh}"
-out="$src/out/demo"
+out="${1:-$src/out/demo}"
+frames="${POISE_DEMO_FRAMES:-240}"
 
-"$src/scripts/setup.sh"
+[ "${POISE_SKIP_SETUP:-0}" = 1 ] || "$src/scripts/setup.sh"
 poise="$build/tools/poise"
 mkdir -p "$out"
-run() {
-    printf '\n$ poise %s\n' "$*"
+out="$(cd "$out" && pwd)"
+: >"$out/times.txt"
+
+# stage NAME CMD...: runs a poise command, echoes it, records its wall time.
+stage() {
+    local name="$1"
+    shift
+    printf '\n== %s\n$ poise %s\n' "$name" "$*"
+    local t0=$EPOCHREALTIME
     "$poise" "$@"
+    awk -v n="$name" -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%s %.2f\n", n, b - a }' \
+        >>"$out/times.txt"
 }
-run info "$clip"
-run convert "$clip" -o "$out/$(basename "$clip")"
-run info "$out/$(basename "$clip")"
-printf '\ndemo: wrote %s\n' "$out/$(basename "$clip")"
+
+cap="$out/capture"
+stage render synth "$src/data-synthetic/scenes/studio4.json" -o "$cap" --frames "$frames" --no-calibration
+stage track track --rig "$cap/rig.json" "$cap"/cam0.avi "$cap"/cam1.avi "$cap"/cam2.avi "$cap"/cam3.avi \
+    -o "$out/tracks.csv" --report "$out/track_report.json"
+stage fit fit --tracks "$out/tracks.csv" --rig "$cap/rig.json" --layout "$cap/layout.json" \
+    -o "$out/fitted.bvh" --report "$out/fit_report.json"
+stage eval eval "$cap/truth.bvh" "$out/fitted.bvh" --json >"$out/eval.json"
+stage restyle-tired restyle "$out/fitted.bvh" --set posture --intensity -0.8 \
+    -o "$out/tired.bvh" --report "$out/tired_report.json"
+stage restyle-recoil restyle "$out/fitted.bvh" --set recoil --intensity 1.0 --object 0.6,1.3,0.9 \
+    -o "$out/recoil.bvh" --report "$out/recoil_report.json"
+stage sheets render "$out/fitted.bvh" --compare "$out/tired.bvh" --sheet 4 -o "$out/before_after_tired.png"
+"$poise" render "$out/fitted.bvh" --compare "$out/recoil.bvh" --sheet 4 -o "$out/before_after_recoil.png"
+
+# Summary: accuracy against the synthetic truth and time per stage.
+# json FILE KEY FORMAT: the first number under KEY in a report, printf-formatted.
+json() {
+    local v
+    v=$(sed -n "s/.*\"$2\": *\([-0-9.eE+]*\).*/\1/p" "$1" | head -n 1)
+    awk -v v="${v:-nan}" -v f="$3" 'BEGIN { printf f, v }'
+}
+{
+    echo "poise demo: studio4 synthetic capture, $frames frames, 4 cameras"
+    echo
+    echo "accuracy against the synthetic truth (poise eval):"
+    printf '  MPJPE                %s mm\n' "$(json "$out/eval.json" mpjpe_mm %.1f)"
+    printf '  joint-angle RMS      %s deg\n' "$(json "$out/eval.json" angle_rms_deg %.2f)"
+    printf '  reprojection RMS     %s px\n' "$(json "$out/fit_report.json" reprojection_rms_px %.2f)"
+    echo "restyles (poise restyle reports):"
+    for s in tired recoil; do
+        printf '  %-7s foot slide %s mm, COM error %s m, pops %s\n' "$s" \
+            "$(json "$out/${s}_report.json" foot_slide_max_mm %.2f)" \
+            "$(json "$out/${s}_report.json" com_error_max_m %.1e)" \
+            "$(json "$out/${s}_report.json" pops %d)"
+    done
+    echo "time per stage (s):"
+    awk '{ printf "  %-15s %6.2f\n", $1, $2; total += $2 } END { printf "  %-15s %6.2f\n", "total", total }' \
+        "$out/times.txt"
+    echo
+    echo "before/after contact sheets: $out/before_after_tired.png, $out/before_after_recoil.png"
+    echo "everything is in $out"
+} | tee "$out/summary.txt"
