@@ -11,7 +11,7 @@
 #   frame counts, eval of a non-canonical clip, both --clip and --tracks;
 # - tracks: synth studio4 (30 frames) -> poise track -> poise fit --tracks with
 #   only what a user has (videos, rig, nominal layout): report keys, frame count,
-#   MPJPE against truth.bvh printed and bounded (<= 60 mm: the 5 mm is NOT
+#   MPJPE against truth.bvh printed and bounded (<= 25 mm, measured 15.9: the 5 mm is NOT
 #   reached yet, see docs/fitting.md); 30% of detections dropped plus a 10-frame
 #   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
 #   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
@@ -148,7 +148,7 @@ assert r["frames"] == 30, r["frames"]
 print("studio4 (30 frames): MPJPE %.1f mm, angle RMS %.2f deg, reprojection RMS %.3f px, "
       "%d flagged, %.0f frames/s" % (e["mpjpe_mm"], e["angle_rms_deg"], r["reprojection_rms_px"],
                                      len(r["flagged_frames"]), r["frames"] / r["time_s"]))
-assert e["mpjpe_mm"] <= 60.0, e["mpjpe_mm"]
+assert e["mpjpe_mm"] <= 25.0, e["mpjpe_mm"]
 assert r["reprojection_rms_px"] < 2.0, r["reprojection_rms_px"]
 EOF
     else
