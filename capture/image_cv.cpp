@@ -30,7 +30,8 @@ extern "C" int poise_image_load_gray(const char *path, poise_image *img, poise_e
     img->width = m.cols, img->height = m.rows, img->stride = m.cols;
     img->data = static_cast<uint8_t *>(std::malloc(static_cast<size_t>(m.cols) * m.rows));
     if (!img->data) return poise_error_set(err, "%s: out of memory", path);
-    for (int y = 0; y < m.rows; y++) std::memcpy(img->data + y * m.cols, m.ptr(y), m.cols);
+    for (int y = 0; y < m.rows; y++)
+        std::memcpy(img->data + y * m.cols, m.ptr(y), m.cols);
     return 0;
 }
 
@@ -71,4 +72,6 @@ extern "C" void poise_image_free(poise_image *img) {
     std::memset(img, 0, sizeof *img);
 }
 
-extern "C" const char *poise_opencv_version(void) { return CV_VERSION; }
+extern "C" const char *poise_opencv_version(void) {
+    return CV_VERSION;
+}

@@ -17,7 +17,9 @@ int cli_fail(const char *fmt, ...) {
     return 1;
 }
 
-int cli_fail_err(const poise_error *err) { return cli_fail("%s", err->message); }
+int cli_fail_err(const poise_error *err) {
+    return cli_fail("%s", err->message);
+}
 
 void cli_warn(const char *fmt, ...) {
     va_list ap;
@@ -28,7 +30,9 @@ void cli_warn(const char *fmt, ...) {
     va_end(ap);
 }
 
-int cli_is_help(const char *s) { return !strcmp(s, "-h") || !strcmp(s, "--help"); }
+int cli_is_help(const char *s) {
+    return !strcmp(s, "-h") || !strcmp(s, "--help");
+}
 
 int cli_parse_double(const char *opt, const char *s, double *out) {
     char *end;

@@ -29,8 +29,8 @@ int poise_image_save_gray(const char *path, const poise_image *img, poise_error 
 
 /* Writes a packed RGB image (3 bytes per pixel, R first, `stride` bytes per row; format
  * from the extension: .png, .jpg, .ppm), atomically. 0 on success. */
-int poise_image_save_rgb(const char *path, int width, int height, int stride,
-                         const uint8_t *rgb, poise_error *err);
+int poise_image_save_rgb(const char *path, int width, int height, int stride, const uint8_t *rgb,
+                         poise_error *err);
 
 void poise_image_free(poise_image *img);
 

@@ -18,9 +18,9 @@ extern "C" {
 #endif
 
 typedef struct poise_atomic_file {
-    FILE *fp;        /* write here */
-    char *path;      /* final path (owned) */
-    char *tmp_path;  /* temporary path (owned) */
+    FILE *fp;       /* write here */
+    char *path;     /* final path (owned) */
+    char *tmp_path; /* temporary path (owned) */
 } poise_atomic_file;
 
 /* Opens the temporary file next to path. 0 on success; on failure err names path. */
