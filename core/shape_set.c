@@ -212,6 +212,12 @@ int poise_shape_set_eval(const poise_shape_set *set, double i, const poise_vec3 
         else
             val = side_value(set, p, fabs(i), i >= 0 ? +1 : -1, &found);
         out->v[p] = val * dir_factor(set->dir[p], dx, dz);
+        /* a steep key extrapolated over a wide range overflows (fuzz_shape_set) */
+        if (!isfinite(out->v[p]))
+            return poise_error_set(err,
+                                   "shape set %s: %s is not finite at intensity %g (a key too "
+                                   "steep for the intensity range)",
+                                   set->name, poise_shape_param_name(p), i);
     }
     for (int s = 0; s < POISE_SHAPE_STATE_COUNT; s++)
         out->states[s] = set->states[s];

@@ -324,6 +324,15 @@ static int parse_obj(ctx *c, json_t *root, poise_shape_set *set) {
             snprintf(b, sizeof b, "%g", at);
             return fail(c, "keys", "at", "key at %s lies outside the intensity range%s", b, NULL);
         }
+        /* two keys at one intensity make a zero-length segment (0/0 in the
+         * interpolation: found by fuzz_shape_set) */
+        for (int j = 0; j < k; j++)
+            if (set->keys[j].at == at) {
+                char b[64];
+                snprintf(b, sizeof b, "%g", at);
+                return fail(c, "keys", "at", "two keys at intensity %s (each key needs its own)%s",
+                            b, NULL);
+            }
     }
     return 0;
 }

@@ -196,7 +196,8 @@ char *poise_shape_set_to_json(const poise_shape_set *set);
 
 /* Evaluates a set at an intensity. object: world point or NULL (the set's default
  * object, carried onto the feet). feet: the stance (world ankle frames). Errors:
- * intensity outside the set's range or not finite, object not finite. */
+ * intensity outside the set's range or not finite, object not finite, a value
+ * that overflows (a key too steep for the range: never a NaN or inf vector). */
 int poise_shape_set_eval(const poise_shape_set *set, double intensity, const poise_vec3 *object,
                          const poise_xform feet[2], poise_shape_vector *out, poise_error *err);
 
