@@ -15,6 +15,7 @@
 #include "poise/track.h"
 #include "poise/tracks.h"
 #include "poise/video.h"
+#include "track_decode.h" /* capture's private grey MJPG decoder, timed below */
 
 typedef struct truth_row {
     poise_track_row r;
@@ -46,6 +47,15 @@ static int load_truth(const char *path, truth_row **out, size_t *n) {
 static double now_s(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* CPU seconds of the whole process (all threads): on a shared machine the wall
+ * clock measures the neighbours; CPU time / threads is what the run would take on
+ * that many idle cores. */
+static double cpu_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
@@ -115,13 +125,13 @@ int main(int argc, char **argv) {
         if (full_every > 0) o.full_every = full_every;
         poise_tracks t = {0};
         poise_track_stats st;
-        double t0 = now_s();
+        double t0 = now_s(), c0 = cpu_s();
         if (poise_track_videos((const char *const *)videos, rig.ncameras, NULL, NULL, &o, &t, &st,
                                &err)) {
             fprintf(stderr, "%s\n", err.message);
             return 1;
         }
-        double secs = now_s() - t0;
+        double secs = now_s() - t0, cpu = cpu_s() - c0;
         long want = 0, got = 0, extra = 0;
         double se = 0, emax = 0;
         long ne = 0;
@@ -145,11 +155,13 @@ int main(int argc, char **argv) {
                      truth[j].r.tag_id == t.rows[i].tag_id && truth[j].visible > 0;
             extra += !ok;
         }
-        double recall = want ? (double)got / want : 0, fps = st.frames / secs;
-        printf("%-10s %7.1f camera-frames/s  recall %.4f (%ld/%ld)  corner RMS %.3f px max %.2f "
+        double recall = want ? (double)got / want : 0, fps = st.frames / (cpu / threads);
+        printf("%-10s %7.1f camera-frames/s (CPU time / %d threads; wall %.1f)  recall %.4f "
+               "(%ld/%ld)  corner RMS %.3f px max %.2f "
                "px  unmatched %ld  full passes %ld, ROI passes %ld, ROI area %.1f%%\n",
-               mode ? "ROI" : "full-frame", fps, recall, got, want, ne ? sqrt(se / ne) : 0, emax,
-               extra, st.full_passes, st.roi_passes, 100 * st.roi_area);
+               mode ? "ROI" : "full-frame", fps, threads, st.frames / secs, recall, got, want,
+               ne ? sqrt(se / ne) : 0, emax, extra, st.full_passes, st.roi_passes,
+               100 * st.roi_area);
         if (!mode) {
             full_recall = recall, full_fps = fps;
         } else {
@@ -178,19 +190,47 @@ int main(int argc, char **argv) {
             poise_frame_source src = {&m, mem_read, "memory"};
             poise_tracks t = {0};
             poise_track_stats st;
-            double t0 = now_s();
+            double t0 = cpu_s();
             if (poise_track_sources(&src, 1, &o, &t, &st, &err)) return 1;
-            fps[mode] = st.frames / (now_s() - t0);
+            fps[mode] = st.frames / ((cpu_s() - t0) / threads);
             full[mode] = (long)t.count;
             poise_tracks_free(&t);
         }
         printf(
             "detection only (%s, %d frames in memory): full-frame %.1f, ROI %.1f camera-frames/s "
-            "(x%.2f), detections %ld vs %ld\n",
-            rig.cameras[0].name, m.n, fps[0], fps[1], fps[1] / fps[0], full[0], full[1]);
+            "(x%.2f; %.2f vs %.2f CPU-ms/frame on %d threads), detections %ld vs %ld\n",
+            rig.cameras[0].name, m.n, fps[0], fps[1], fps[1] / fps[0], 1e3 * threads / fps[0],
+            1e3 * threads / fps[1], threads, full[0], full[1]);
         for (int i = 0; i < m.n; i++)
             poise_image_free(&m.frames[i]);
         free(m.frames);
+    }
+    /* Decoding alone, one thread, camera 0: FFmpeg to BGR + grey conversion
+     * (poise_video_reader) against the tracker's grey MJPG path. */
+    {
+        poise_image img = {0};
+        poise_video_reader *r;
+        if (poise_video_reader_open(videos[0], &r, &err)) return 1;
+        int n = 0;
+        double t0 = cpu_s();
+        while (poise_video_reader_read_gray(r, &img, &err) == 1)
+            n++;
+        double bgr_ms = 1e3 * (cpu_s() - t0) / (n ? n : 1);
+        poise_video_reader_close(r);
+        track_mjpg_reader *g;
+        double grey_ms = NAN;
+        if (track_mjpg_open(videos[0], &g, &err) == 0) {
+            int m = 0;
+            t0 = cpu_s();
+            while (track_mjpg_read_gray(g, &img, &err) == 1)
+                m++;
+            grey_ms = 1e3 * (cpu_s() - t0) / (m ? m : 1);
+            track_mjpg_close(g);
+        }
+        poise_image_free(&img);
+        printf("decode only (%s, %d frames, 1 thread): BGR + conversion %.2f ms/frame, grey MJPG "
+               "%.2f ms/frame\n",
+               rig.cameras[0].name, n, bgr_ms, grey_ms);
     }
     for (int c = 0; c < rig.ncameras; c++)
         free(videos[c]);

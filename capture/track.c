@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "poise/video.h"
+#include "track_decode.h"
 
 void poise_track_options_default(poise_track_options *o) {
     memset(o, 0, sizeof *o);
@@ -21,6 +22,8 @@ void poise_track_options_default(poise_track_options *o) {
     o->lost_frames = 8;
     o->chunk = 48;
     o->frame_step = 1;
+    o->grey_decode = 1;
+    o->roi_union_every = 1;
 }
 
 /* ---- per-chunk ROI state ---- */
@@ -185,6 +188,20 @@ static int detect_frame(worker_state *w, const poise_image *img, int f, int full
             if (push_rect(w, &n, r)) return poise_error_set(err, "out of memory");
         }
         n = merge_rects(w->rects, n);
+        /* Every union_every-th frame, one region around all of them: tags that come
+         * into view (a body turning) do so next to the tags already seen, and are
+         * found here rather than at the next full pass. */
+        if (o->roi_union_every > 0 && f % o->roi_union_every == 0 && n > 1) {
+            rect u = w->rects[0];
+            for (int i = 1; i < n; i++) {
+                u.x0 = w->rects[i].x0 < u.x0 ? w->rects[i].x0 : u.x0;
+                u.y0 = w->rects[i].y0 < u.y0 ? w->rects[i].y0 : u.y0;
+                u.x1 = w->rects[i].x1 > u.x1 ? w->rects[i].x1 : u.x1;
+                u.y1 = w->rects[i].y1 > u.y1 ? w->rects[i].y1 : u.y1;
+            }
+            w->rects[0] = u;
+            n = 1;
+        }
         double area = 0;
         for (int i = 0; i < n; i++)
             area += (double)(w->rects[i].x1 - w->rects[i].x0) * (w->rects[i].y1 - w->rects[i].y0);
@@ -354,6 +371,7 @@ static int check_options(const poise_track_options *o, poise_error *err) {
     if (o->chunk < 1 || o->chunk > 4096)
         return poise_error_set(err, "chunk %d out of range (1..4096)", o->chunk);
     if (o->frame_step < 1) return poise_error_set(err, "frame_step must be >= 1");
+    if (o->roi_union_every < 0) return poise_error_set(err, "roi_union_every must be >= 0");
     if (!(o->roi_margin >= 0) || o->roi_min_margin < 0 || o->lost_frames < 0)
         return poise_error_set(err, "ROI margins and lost_frames must be >= 0");
     return 0;
@@ -455,11 +473,14 @@ done:
 /* ---- video and image sources ---- */
 
 typedef struct video_ctx {
-    poise_video_reader *reader;
+    poise_video_reader *reader; /* opened for every video: size, frame count, fallback */
+    track_mjpg_reader *mjpg;    /* MJPG videos: grey decoding of the luma alone */
 } video_ctx;
 
 static int video_read(void *ctx, poise_image *frame, poise_error *err) {
-    return poise_video_reader_read_gray(((video_ctx *)ctx)->reader, frame, err);
+    video_ctx *v = ctx;
+    if (v->mjpg) return track_mjpg_read_gray(v->mjpg, frame, err);
+    return poise_video_reader_read_gray(v->reader, frame, err);
 }
 
 int poise_track_videos(const char *const *paths, int ncams, const int *expect_w,
@@ -496,6 +517,10 @@ int poise_track_videos(const char *const *paths, int ncams, const int *expect_w,
                                  paths[c], nc, paths[0], n0);
             goto done;
         }
+        if (opts->grey_decode && track_mjpg_open(paths[c], &vc[c].mjpg, err) < 0) {
+            rc = -1;
+            goto done;
+        }
         src[c].ctx = &vc[c], src[c].read = video_read, src[c].name = paths[c];
     }
     if ((rc = poise_track_sources(src, ncams, opts, out, stats, err))) goto done;
@@ -515,8 +540,10 @@ int poise_track_videos(const char *const *paths, int ncams, const int *expect_w,
     }
 done:
     if (vc)
-        for (int c = 0; c < ncams; c++)
+        for (int c = 0; c < ncams; c++) {
             poise_video_reader_close(vc[c].reader);
+            track_mjpg_close(vc[c].mjpg);
+        }
     free(vc), free(src);
     return rc;
 }

@@ -1,5 +1,6 @@
 /* poise track: AprilTag tracks from videos (one per rig camera) or stills. */
 #define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty */
+#include <jansson.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,6 +41,9 @@ static const char track_help[] =
     "                        where tags were, with a full-frame pass every\n"
     "                        --full-every frames to find new ones (docs/tracking.md)\n"
     "  --full-every N        full-frame pass period in ROI mode (default 8)\n"
+    "  --roi-union N         ROI mode: every N frames one region around all the\n"
+    "                        tags instead of one each, to catch tags coming into\n"
+    "                        view (default 1; 0 = never)\n"
     "  --report FILE         write a JSON report (frames, detections, timing)\n"
     "  -q, --quiet           no progress on stderr\n"
     "  -h, --help            this text\n"
@@ -79,6 +83,22 @@ static int parse_flag01(const char *opt, const char *s, int *out) {
     if (cli_parse_int(opt, s, 0, 1, &v)) return 1;
     *out = (int)v;
     return 0;
+}
+
+/* A JSON string for user text: as is when it is UTF-8 (jansson escapes it), else
+ * with every non-ASCII byte shown as '?' (jansson refuses invalid UTF-8). */
+static json_t *json_text(const char *s) {
+    json_t *j = json_string(s);
+    if (j) return j;
+    char *copy = malloc(strlen(s) + 1);
+    if (!copy) return NULL;
+    size_t n = 0;
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++)
+        copy[n++] = *p < 0x80 ? (char)*p : '?';
+    copy[n] = '\0';
+    j = json_string(copy);
+    free(copy);
+    return j;
 }
 
 int cmd_track(int argc, char **argv) {
@@ -123,6 +143,8 @@ int cmd_track(int argc, char **argv) {
             rc = parse_flag01(a, argv[++i], &o.roi);
         } else if (!strcmp(a, "--full-every") && has) {
             if (!(rc = cli_parse_int(a, argv[++i], 1, 100000, &v))) o.full_every = (int)v;
+        } else if (!strcmp(a, "--roi-union") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 0, 100000, &v))) o.roi_union_every = (int)v;
         } else if (!strcmp(a, "--report") && has) {
             report = argv[++i];
         } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
@@ -203,17 +225,26 @@ int cmd_track(int argc, char **argv) {
         out, tracks.count, st.frames, tracks.ncameras, tracks.ncameras == 1 ? "" : "s", secs,
         secs > 0 ? st.frames / secs : 0, o.roi && !images ? " (ROI mode)" : "");
     if (report) {
-        char buf[1024];
-        int n =
-            snprintf(buf, sizeof buf,
-                     "{\n  \"command\": \"track\",\n  \"output\": \"%s\",\n  \"family\": "
-                     "\"%s\",\n  \"cameras\": %d,\n  \"frames\": %d,\n  \"camera_frames\": "
-                     "%ld,\n  \"detections\": %zu,\n  \"seconds\": %.3f,\n  \"roi\": %d,\n"
-                     "  \"full_passes\": %ld,\n  \"roi_passes\": %ld,\n  \"roi_area\": %.4f\n}\n",
-                     out, o.tag.family, tracks.ncameras, tracks.nframes, st.frames, tracks.count,
-                     secs, o.roi && !images, st.full_passes, st.roi_passes, st.roi_area);
-        if (n <= 0 || n >= (int)sizeof buf || poise_atomic_write(report, buf, (size_t)n, &err))
+        /* jansson escapes the output path and family (quotes, backslashes, control
+         * characters) */
+        json_t *j = json_object();
+        json_object_set_new(j, "command", json_string("track"));
+        json_object_set_new(j, "output", json_text(out));
+        json_object_set_new(j, "family", json_text(o.tag.family ? o.tag.family : ""));
+        json_object_set_new(j, "cameras", json_integer(tracks.ncameras));
+        json_object_set_new(j, "frames", json_integer(tracks.nframes));
+        json_object_set_new(j, "camera_frames", json_integer(st.frames));
+        json_object_set_new(j, "detections", json_integer((json_int_t)tracks.count));
+        json_object_set_new(j, "seconds", json_real(secs));
+        json_object_set_new(j, "roi", json_integer(o.roi && !images));
+        json_object_set_new(j, "full_passes", json_integer(st.full_passes));
+        json_object_set_new(j, "roi_passes", json_integer(st.roi_passes));
+        json_object_set_new(j, "roi_area", json_real(st.roi_area));
+        char *text = json_dumps(j, JSON_INDENT(2) | JSON_REAL_PRECISION(10));
+        json_decref(j);
+        if (!text || poise_atomic_write(report, text, strlen(text), &err))
             rc = cli_fail("track: cannot write report %s", report);
+        free(text);
     }
     poise_tracks_free(&tracks);
 done:

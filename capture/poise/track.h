@@ -47,6 +47,11 @@ typedef struct poise_track_options {
      * size (default 0.75), and at least roi_min_margin pixels (default 24). */
     double roi_margin;
     int roi_min_margin;
+    /* ROI mode: every this many frames (default 1; 0 = never) the detector searches
+     * one region enclosing all the predicted ones instead of each: on body-worn
+     * tags this finds most tags coming into view between full passes (studio4:
+     * 99.0 % of the full-frame detections instead of 98.4 %, at the same cost). */
+    int roi_union_every;
     /* ROI mode: frames a lost tag keeps its (growing) region (default 8). */
     int lost_frames;
     /* Frames per work unit (default 48). ROI state starts afresh at each chunk. */
@@ -54,6 +59,10 @@ typedef struct poise_track_options {
     /* Only frames whose index is a multiple of this are detected (default 1);
      * the others are decoded and skipped (for calibration sweeps). */
     int frame_step;
+    /* poise_track_videos: 1 (default) decodes MJPG videos to grey directly (the
+     * luma alone: ~20 % less decoding time than FFmpeg's BGR and a conversion;
+     * pixels differ by rounding only); 0 always uses poise_video_reader. */
+    int grey_decode;
     /* Called after each chunk from a worker thread (serialised): frames done so far
      * over all cameras, and the total if known (else 0). May be NULL. */
     void (*progress)(void *ctx, long done, long total);

@@ -47,6 +47,13 @@ check "mean corner error < 0.4 px" "awk 'BEGIN { exit !($ef < 0.4 && $er < 0.4) 
 "$P" track --images "$POISE_DATA"/apriltag/test/data/*.jpg -o "$T/stills.csv" --decimate 1 --refine-edges 0 >/dev/null; rc=$?
 check "stills: 37 detections" "[ $rc -eq 0 ] && [ \$(grep -c '^[0-9]' '$T/stills.csv') -eq 37 ]"
 
+# the report is JSON through jansson: an output path with a quote, a backslash and
+# a tab reads back verbatim
+W="$T/we\"ird\\na	me.csv"
+one=$(ls "$POISE_DATA"/apriltag/test/data/*.jpg | head -1)
+"$P" track --images "$one" -o "$W" --report "$T/weird.json" >/dev/null 2>&1
+check "report escapes the output path" "/usr/bin/python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))[\"output\"] == sys.argv[2] else 1)' '$T/weird.json' \"\$W\""
+
 # bad inputs; a good file at the output must survive every failure
 cp "$T/roi.csv" "$T/keep.csv"
 expect_fail() { # name, expected message, command...
