@@ -7,9 +7,10 @@
  *    its axis (head yaw under the head top, wrist roll), so those angles stay
  *    where the damping holds them;
  * 2. every real clip in POISE_DATA (Bandai, CMU both conversions, Mixamo,
- *    bvhio), mapped by its preset: median mapped-joint error <= 20 mm, the
- *    output has the source's frame count, and fitting the offsets really helps
- *    (the error at our joint centres, offsets not applied, is larger);
+ *    bvhio), mapped by its preset, on at most MAX_CLIP_FRAMES frames each
+ *    (every k-th frame from the start, no coarser than 30 frames/s, so the test
+ *    stays fast, also under AddressSanitizer): median mapped-joint error
+ *    <= 20 mm and the output has the sampled clip's frame count;
  * 3. speed: frames per second of the whole fit on the longest clips, reported;
  * 4. bad input: no frames, a map with nothing mappable. */
 #include <stdlib.h>
@@ -22,8 +23,29 @@
 
 #define NFRAMES 120
 
-/* Each angle follows a sum of two sines within 60% of its range's half-width
- * around 0 (clamped into the limits); root walks and turns. */
+/* Real clips are fitted on at most this many frames, at most MAX_STEP_S apart:
+ * every k-th frame (k the smallest stride leaving MAX_CLIP_FRAMES, but no
+ * coarser than 30 frames/s, which the frame-to-frame tracking relies on), from
+ * the start. Full-length clips (up to 2,752 frames) took minutes. */
+#define MAX_CLIP_FRAMES 120
+#define MAX_STEP_S (1.0 / 30 + 1e-4)
+
+/* Keeps every stride-th frame of the clip, at most max_frames of them (in
+ * place), and scales the frame time to match. Returns the stride. */
+static int sample_clip(poise_clip *clip, int max_frames, double max_step_s) {
+    int stride = (clip->nframes + max_frames - 1) / max_frames;
+    int finest = clip->frame_time > 0 ? (int)(max_step_s / clip->frame_time) : 1;
+    if (stride > finest) stride = finest;
+    if (stride < 1) stride = 1;
+    int kept = 0;
+    for (int f = 0; f < clip->nframes && kept < max_frames; f += stride, kept++)
+        memmove(clip->motion + (size_t)kept * clip->nchannels,
+                clip->motion + (size_t)f * clip->nchannels, sizeof(double) * clip->nchannels);
+    clip->nframes = kept;
+    clip->frame_time *= stride;
+    return stride;
+}
+
 static void synth_poses(poise_pose *poses, int n, const poise_body *body) {
     for (int f = 0; f < n; f++) {
         double t = f / 30.0;
@@ -132,6 +154,8 @@ static void test_real_clips(const char *data) {
             CHECK(0, "cannot read %s: %s", path, err.message);
             continue;
         }
+        int source_frames = clip.nframes;
+        int stride = sample_clip(&clip, MAX_CLIP_FRAMES, MAX_STEP_S);
         poise_rigmap map;
         poise_rigmap_guess(&clip, &map);
         poise_fit_clip_result res;
@@ -139,11 +163,12 @@ static void test_real_clips(const char *data) {
         CHECK(rc == 0, "%s: %s", real_clips[i], err.message);
         if (!rc) {
             const char *name = strrchr(real_clips[i], '/') + 1;
-            check_note("%-48s %-17s %5d frames: median %5.1f mm, max %6.1f mm, at our centres "
+            check_note("%-48s %-17s %5d of %5d frames (every %2d): median %5.1f mm, max %6.1f mm, "
+                       "at our centres "
                        "%5.1f mm, %4.1f it/frame, %5.0f frames/s (calibration %.0f ms)",
-                       name, map.method, res.nframes, res.error_median_mm, res.error_max_mm,
-                       res.centre_error_median_mm, res.mean_iterations, res.nframes / res.time_s,
-                       1e3 * res.calibration_time_s);
+                       name, map.method, res.nframes, source_frames, stride, res.error_median_mm,
+                       res.error_max_mm, res.centre_error_median_mm, res.mean_iterations,
+                       res.nframes / res.time_s, 1e3 * res.calibration_time_s);
             CHECK(res.error_median_mm <= 20.0, "%s: median error %.1f mm > 20 mm", name,
                   res.error_median_mm);
             CHECK(res.nframes == clip.nframes, "%s: %d frames out of %d", name, res.nframes,
