@@ -18,3 +18,16 @@ set_target_properties(bench_render PROPERTIES LINKER_LANGUAGE CXX)
 add_executable(bench_restyle bench_restyle.c)
 target_link_libraries(bench_restyle PRIVATE poise_fit poise_core Threads::Threads)
 set_target_properties(bench_restyle PROPERTIES LINKER_LANGUAGE CXX)
+#   cmake --build build --target bench   every benchmark above that exists, one table
+#   (bench_all.sh: solver us, restyle/fit/track/render frames/s, nproc, load average)
+add_custom_target(bench
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_all.sh ${CMAKE_CURRENT_BINARY_DIR}
+          $<TARGET_FILE:poise> ${POISE_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR}/bench-work
+  DEPENDS poise
+  USES_TERMINAL
+  COMMENT "Running every benchmark")
+foreach(b bench_solver bench_restyle bench_fit bench_track bench_render bench_synth)
+  if(TARGET ${b})
+    add_dependencies(bench ${b})
+  endif()
+endforeach()
