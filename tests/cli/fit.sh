@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # CLI behaviour of `poise fit --clip` and `poise eval`:
-# - fit a real clip (Bandai walk, CMU 3dsMax 131_01 trimmed) to the canonical
+# - fit a real clip (Bandai walk, CMU 3dsMax 131_01, each trimmed to 120 frames to keep
+#   the test fast) to the canonical
 #   body: the output has the source's frame count and frame time, the report
 #   carries the documented keys and a median joint error <= 20 mm;
 # - canonical -> canonical refit: fitting our own output again and comparing with
@@ -9,10 +10,10 @@
 # - bad input gives one line "poise: error: ..." and no output file: a clip with
 #   nothing mappable, an unknown preset, missing -o, eval of clips with different
 #   frame counts, eval of a non-canonical clip, both --clip and --tracks;
-# - tracks: synth studio4 (30 frames) -> poise track -> poise fit --tracks with
+# - tracks: synth studio4 (24 frames; the synth renders ~3 camera-frames/s) -> poise track -> poise fit --tracks with
 #   only what a user has (videos, rig, nominal layout): report keys, frame count,
-#   MPJPE against truth.bvh printed and bounded (<= 25 mm, measured 15.9: the issue's 5 mm is NOT
-#   reached yet, see docs/fitting.md); 30% of detections dropped plus a 10-frame
+#   MPJPE against truth.bvh printed and bounded (<= 25 mm, see docs/fitting.md for
+#   the measured figures; the issue's 5 mm is NOT reached yet); 30% of detections dropped plus a 10-frame
 #   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
 #   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
 set -u
@@ -30,8 +31,11 @@ frames_of() { awk -F: '/^Frames/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"
 frame_time_of() { awk -F: '/^Frame Time/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
 
 # 1. Real clips.
-WALK="$DATA/bandai-namco-motiondataset/dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.bvh"
-"$POISE" convert "$DATA/cmu-bvh11/resources/131_01.bvh" --frames 0:239 -o "$T/cmu.bvh" 2>"$T/conv.err" ||
+WALK_FULL="$DATA/bandai-namco-motiondataset/dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_walk_normal_001.bvh"
+WALK="$T/dataset-1_walk_normal_001.bvh"
+"$POISE" convert "$WALK_FULL" --frames 0:119 -o "$WALK" 2>"$T/conv.err" ||
+    fail "convert for the Bandai clip: $(cat "$T/conv.err")"
+"$POISE" convert "$DATA/cmu-bvh11/resources/131_01.bvh" --frames 0:119 -o "$T/cmu.bvh" 2>"$T/conv.err" ||
     fail "convert for the CMU clip: $(cat "$T/conv.err")"
 for src in "$WALK" "$T/cmu.bvh"; do
     name=$(basename "$src" .bvh)
@@ -125,12 +129,12 @@ expect_error "clip and tracks" "either" "$POISE" fit --clip "$WALK" --tracks x.c
 expect_error "missing source" "no-such.bvh" "$POISE" fit --clip "$T/no-such.bvh" -o "$T/bad.bvh"
 "$POISE" convert "$A" --frames 0:9 -o "$T/short.bvh" 2>/dev/null
 expect_error "eval frame mismatch" "frames" "$POISE" eval "$A" "$T/short.bvh"
-expect_error "eval of a non-canonical clip" "canonical" "$POISE" eval "$WALK" "$A"
+expect_error "eval of a non-canonical clip" "canonical" "$POISE" eval "$WALK_FULL" "$A"
 expect_error "eval with one clip" "TEST.bvh" "$POISE" eval "$A"
 
 # 4. Tracks: synth -> track -> fit.
 S="$T/studio4"
-if "$POISE" synth "$POISE_SOURCE_DIR/data-synthetic/scenes/studio4.json" -o "$S" --frames 30 \
+if "$POISE" synth "$POISE_SOURCE_DIR/data-synthetic/scenes/studio4.json" -o "$S" --frames 24 \
     --no-calibration 2>"$T/synth.err" &&
     "$POISE" track --rig "$S/rig.json" "$S/cam0.avi" "$S/cam1.avi" "$S/cam2.avi" "$S/cam3.avi" \
         --decimate 1 -o "$S/tracks.csv" 2>"$T/track.err"; then
@@ -144,8 +148,8 @@ r, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 for k in ("frames", "reprojection_rms_px", "flagged_frames", "time_s", "per_camera_rms_px",
           "per_tag_rms_px", "placements", "body"):
     assert k in r, k
-assert r["frames"] == 30, r["frames"]
-print("studio4 (30 frames): MPJPE %.1f mm, angle RMS %.2f deg, reprojection RMS %.3f px, "
+assert r["frames"] == 24, r["frames"]
+print("studio4 (24 frames): MPJPE %.1f mm, angle RMS %.2f deg, reprojection RMS %.3f px, "
       "%d flagged, %.0f frames/s" % (e["mpjpe_mm"], e["angle_rms_deg"], r["reprojection_rms_px"],
                                      len(r["flagged_frames"]), r["frames"] / r["time_s"]))
 assert e["mpjpe_mm"] <= 25.0, e["mpjpe_mm"]
