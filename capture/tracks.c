@@ -1,4 +1,5 @@
 /* Track files (capture/poise/tracks.h). */
+#define _POSIX_C_SOURCE 200809L /* fmemopen */
 #include "poise/tracks.h"
 
 #include <errno.h>
@@ -97,7 +98,9 @@ static int parse_meta(poise_tracks *t, char *line, const char *path, long ln, po
         if (open && close) {
             *close = '\0';
             int i = 0;
-            for (char *tok = strtok(open + 1, " \t"); tok && i < v; tok = strtok(NULL, " \t"))
+            char *save = NULL; /* strtok_r: strtok's hidden state is global */
+            for (char *tok = strtok_r(open + 1, " \t", &save); tok && i < v;
+                 tok = strtok_r(NULL, " \t", &save))
                 if (poise_tracks_set_camera_name(t, i++, strcmp(tok, "-") ? tok : NULL, err))
                     return -1;
         }
@@ -161,10 +164,8 @@ static int parse_row(char *line, int nfields, poise_track_row *r, const char *pa
     return 0;
 }
 
-int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
-    memset(t, 0, sizeof *t);
-    FILE *fp = fopen(path, "r");
-    if (!fp) return poise_error_set(err, "%s: cannot open: %s", path, strerror(errno));
+/* Reads a whole track file from fp (closed by the caller); path names it in errors. */
+static int load_stream(FILE *fp, const char *path, poise_tracks *t, poise_error *err) {
     char line[MAX_LINE];
     long ln = 0;
     int have_header = 0, nfields = NFIELDS, rc = 0, max_frame = -1, max_camera = -1;
@@ -212,7 +213,6 @@ int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
                              t->ncameras);
     if (!rc && t->nframes && max_frame >= t->nframes)
         rc = poise_error_set(err, "%s: frame %d but '# frames: %d'", path, max_frame, t->nframes);
-    fclose(fp);
     if (rc) {
         poise_tracks_free(t);
         return rc;
@@ -220,6 +220,28 @@ int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
     if (!t->ncameras) t->ncameras = max_camera + 1;
     if (!t->nframes) t->nframes = max_frame + 1;
     return 0;
+}
+
+int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err) {
+    memset(t, 0, sizeof *t);
+    FILE *fp = fopen(path, "r");
+    if (!fp) return poise_error_set(err, "%s: cannot open: %s", path, strerror(errno));
+    int rc = load_stream(fp, path, t, err);
+    fclose(fp);
+    return rc;
+}
+
+int poise_tracks_parse(const char *text, size_t size, const char *source, poise_tracks *t,
+                       poise_error *err) {
+    memset(t, 0, sizeof *t);
+    if (size == 0) /* fmemopen rejects an empty buffer */
+        return poise_error_set(err, "%s: no header line '%s' (empty or not a track file)", source,
+                               HEADER);
+    FILE *fp = fmemopen((void *)text, size, "r");
+    if (!fp) return poise_error_set(err, "%s: cannot read: %s", source, strerror(errno));
+    int rc = load_stream(fp, source, t, err);
+    fclose(fp);
+    return rc;
 }
 
 /* ---- writing ---- */

@@ -56,6 +56,11 @@ void poise_tracks_sort(poise_tracks *t);
  * frame/camera indices and a missing or wrong header are errors. */
 int poise_tracks_load(const char *path, poise_tracks *t, poise_error *err);
 
+/* The same from `size` bytes of text in memory (not NUL-terminated; not modified);
+ * `source` names it in errors the way the path does. */
+int poise_tracks_parse(const char *text, size_t size, const char *source, poise_tracks *t,
+                       poise_error *err);
+
 /* Writes (sorted copy; t is not modified) atomically: the file appears complete
  * or not at all. Coordinates with 3 decimals (1/1000 px), margin with 2. */
 int poise_tracks_save(const char *path, const poise_tracks *t, poise_error *err);

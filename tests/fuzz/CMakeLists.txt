@@ -59,3 +59,23 @@ add_custom_target(fuzz_json_seeds
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_json_seeds.sh ${CMAKE_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/seeds-json
   COMMENT "Seeds for the JSON and canonical-BVH fuzzers from the source tree")
+
+# ---- capture: track CSV and board JSON readers ----
+# tracks.c and board.c (+ tags.c for the family tables, image_cv.cpp for the page
+# image; apriltag and OpenCV are linked uninstrumented) compiled here with coverage. Seeds: tests/fuzz/regressions/<name>/
+# plus the tree's boards (make_capture_seeds.sh).
+add_executable(fuzz_tracks fuzz_tracks.c ${CMAKE_SOURCE_DIR}/capture/tracks.c)
+add_executable(fuzz_board fuzz_board.c ${CMAKE_SOURCE_DIR}/capture/board.c
+               ${CMAKE_SOURCE_DIR}/capture/tags.c ${CMAKE_SOURCE_DIR}/capture/image_cv.cpp)
+target_link_libraries(fuzz_board PRIVATE apriltag::apriltag apriltag::apriltag-utils
+                      ${OpenCV_LIBS})
+foreach(name tracks board)
+  target_compile_options(fuzz_${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+                         -fno-sanitize-recover=undefined)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE poise_fuzz_lib)
+endforeach()
+add_custom_target(fuzz_capture_seeds
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_capture_seeds.sh ${CMAKE_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/seeds-capture
+  COMMENT "Seeds for fuzz_tracks and fuzz_board from the source tree")
