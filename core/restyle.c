@@ -24,6 +24,8 @@ void poise_restyle_options_default(poise_restyle_options *opt) {
     opt->balance.tol = 1e-5;
     poise_lower_body_options_default(&opt->lower_body);
     poise_head_options_default(&opt->head);
+    opt->planted_tradeoff = 1;
+    opt->reach_torso = 1;
     opt->force_solve = 0;
     opt->pop_factor = 2;
     opt->pop_floor = 10;
@@ -46,6 +48,35 @@ static double now_s(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* out[f] = the Hann-weighted mean of flag[g * stride] over |g - f| <= half. */
+static void hann_mean(const unsigned char *flag, int stride, int n, int half, double *out,
+                      int out_stride) {
+    for (int f = 0; f < n; f++) {
+        double k = 0, on = 0;
+        for (int g = f - half; g <= f + half; g++) {
+            if (g < 0 || g >= n) continue;
+            double w = 0.5 + 0.5 * cos(POISE_PI * (g - f) / (half + 1.0));
+            k += w, on += w * flag[(size_t)g * stride];
+        }
+        out[(size_t)f * out_stride] = k > 0 ? on / k : 0;
+    }
+}
+
+static int contact_half(double frame_time) {
+    int half = (int)lround(RS_CONTACT_HALF_S / frame_time);
+    return half < 2 ? 2 : half;
+}
+
+void rs_contact_weights(const poise_contacts *ct, double frame_time, double *w) {
+    for (int s = 0; s < 2; s++)
+        hann_mean(ct->planted + s, 2, ct->nframes, contact_half(frame_time), w + s, 2);
+}
+
+void rs_support_weights(const poise_contacts *ct, double frame_time, double *w) {
+    /* support[] holds POISE_LEFT (0) / POISE_RIGHT (1): its mean is the right's weight. */
+    hann_mean(ct->support, 1, ct->nframes, contact_half(frame_time), w, 1);
 }
 
 /* ---- points ---- */
@@ -187,8 +218,30 @@ static void add_torso(const poise_shape_vector *vec, double *dang) {
         dang[i] += zero.angle[i];
 }
 
+/* World (x, z) shift of the COM target for a (du, dv) move in the feet frame
+ * of poise/balance.h, from where the captured COM is. u runs from the root foot
+ * to the other, so the move depends on the root: the set's dominant foot when it
+ * names one, else the support foot - blended by the smoothed support weight, so
+ * the target does not jump when the support switches. */
+static poise_vec2 feet_shift(const rs_ctx *c, int f, const poise_fk *base_fk, int dominant,
+                             double du, double dv) {
+    poise_xform feet[2] = {base_fk->joint[POISE_ANKLE_L], base_fk->joint[POISE_ANKLE_R]};
+    double wr = c->support_w[f]; /* weight of the right foot as root */
+    if (dominant == POISE_LEFT || dominant == POISE_RIGHT) wr = dominant == POISE_RIGHT;
+    poise_vec2 d = {0, 0};
+    for (int root = 0; root < 2; root++) {
+        double w = root == POISE_RIGHT ? wr : 1 - wr, u, v;
+        if (w == 0 || poise_balance_uv(c->body, feet, root, c->base_com[f], &u, &v)) continue;
+        poise_vec2 p0 = poise_balance_point(c->body, feet, root, u, v);
+        poise_vec2 p1 = poise_balance_point(c->body, feet, root, u + du, v + dv);
+        d.x += w * (p1.x - p0.x), d.y += w * (p1.y - p0.y);
+    }
+    return d;
+}
+
 /* Adds the rest of a shape vector (lower body, balance, arms, gaze) to fe. */
-static void add_vector(const rs_ctx *c, int f, const poise_shape_vector *vec, rs_frame *fe) {
+static void add_vector(const rs_ctx *c, int f, const poise_fk *base_fk,
+                       const poise_shape_vector *vec, rs_frame *fe) {
     const double *v = vec->v;
     add_torso(vec, fe->dang);
     fe->pelvis[0] += v[POISE_SP_PELVIS_X];
@@ -196,8 +249,11 @@ static void add_vector(const rs_ctx *c, int f, const poise_shape_vector *vec, rs
     fe->pelvis[2] += v[POISE_SP_PELVIS_Z];
     fe->knee[0] += v[POISE_SP_KNEE_L];
     fe->knee[1] += v[POISE_SP_KNEE_R];
-    fe->duv[0] += v[POISE_SP_BALANCE_U];
-    fe->duv[1] += v[POISE_SP_BALANCE_V];
+    if (v[POISE_SP_BALANCE_U] != 0 || v[POISE_SP_BALANCE_V] != 0) {
+        poise_vec2 d = feet_shift(c, f, base_fk, vec->states[POISE_ST_DOMINANT],
+                                  v[POISE_SP_BALANCE_U], v[POISE_SP_BALANCE_V]);
+        fe->shift.x += d.x, fe->shift.y += d.y;
+    }
     poise_vec3 ex, ez;
     rs_heading(&c->base[f], &ex, &ez);
     poise_vec3 sh = poise_v3_add(poise_v3_scale(ex, v[POISE_SP_SHIFT_X]),
@@ -229,9 +285,21 @@ static int build_frame(const rs_ctx *c, int f, const poise_fk *base_fk, rs_frame
                        poise_error *err) {
     const poise_edit *e = c->edit;
     memset(fe, 0, sizeof *fe);
+    /* The stance the sets see (poise_shape_set_eval measures object directions
+     * and places default objects in the frame of the feet): the captured ankles'
+     * midpoint, but the heading frame's X instead of the ankle line, which
+     * swings by tens of degrees with each step of a walk and would swing every
+     * object-dependent parameter and default object with it. */
     poise_xform feet[2];
-    feet[0] = base_fk->joint[POISE_ANKLE_L];
-    feet[1] = base_fk->joint[POISE_ANKLE_R];
+    {
+        poise_vec3 ex, ez;
+        rs_heading(&c->base[f], &ex, &ez);
+        poise_vec3 mid = poise_v3_lerp(base_fk->joint[POISE_ANKLE_L].pos,
+                                       base_fk->joint[POISE_ANKLE_R].pos, 0.5);
+        feet[0] = base_fk->joint[POISE_ANKLE_L], feet[1] = base_fk->joint[POISE_ANKLE_R];
+        feet[0].pos = poise_v3_madd(mid, ex, 0.1);
+        feet[1].pos = poise_v3_madd(mid, ex, -0.1);
+    }
     for (int l = 0; l < e->nlayers; l++) {
         const poise_layer *L = &e->layer[l];
         double i = poise_curve_eval(&L->intensity, f);
@@ -251,7 +319,7 @@ static int build_frame(const rs_ctx *c, int f, const poise_fk *base_fk, rs_frame
                 vec.object = rs_point(&L->object, base_fk, f);
             }
         }
-        add_vector(c, f, &vec, fe);
+        add_vector(c, f, base_fk, &vec, fe);
         fe->active = 1;
     }
     if (c->readback) {
@@ -339,8 +407,9 @@ typedef struct eval_ctx {
     const rs_ctx *c;
     const rs_frame *fe;
     poise_lb_input lb;
-    poise_pose upper; /* composed upper body (torso, arms, head DOFs) */
-    poise_pose pose;  /* last evaluated pose */
+    poise_lb_options lbo; /* the trade-off of this frame and root */
+    poise_pose upper;     /* composed upper body (torso, arms, head DOFs) */
+    poise_pose pose;      /* last evaluated pose */
     poise_fk fk;
     poise_vec3 wrist_local[RS_MAX_REACH];
     double swivel0[RS_MAX_REACH];
@@ -354,7 +423,7 @@ static poise_vec3 evaluate(eval_ctx *x, const double offset[2]) {
     x->pose = x->upper;
     x->lb.ankle_offset_x = offset[0];
     x->lb.ankle_offset_z = offset[1];
-    poise_lower_body_solve(c->body, &x->lb, &c->opt.lower_body, &x->pose, NULL);
+    poise_lower_body_solve(c->body, &x->lb, &x->lbo, &x->pose, NULL);
     poise_fk_compute(c->body, &x->pose, &x->fk);
     if (fe->nreach || fe->ngaze) {
         for (int r = 0; r < fe->nreach; r++) {
@@ -394,15 +463,22 @@ typedef struct frame_out {
     double reach_err[2];
     double gaze_err;
     int has_gaze_err;
+    int reach_rounds, reach_evals; /* torso help: optimizer iterations, objective evals */
 } frame_out;
 
-static void solve_root(const rs_ctx *c, int f, const poise_fk *base_fk, const rs_frame *fe,
-                       int root, const poise_pose *from, rs_warm *st, frame_out *out) {
+static void solve_root(const rs_ctx *c, int f, const rs_frame *fe, int root, const poise_pose *from,
+                       rs_warm *st, frame_out *out) {
     const poise_pose *base = &c->base[f];
     int from_base = from == base;
+    memset(out, 0, sizeof *out);
     eval_ctx x;
     memset(&x, 0, sizeof x);
     x.c = c, x.fe = fe;
+    x.lbo = c->opt.lower_body;
+    if (c->opt.planted_tradeoff) {
+        x.lbo.tradeoff = POISE_LB_BLEND;
+        x.lbo.knee_weight = 1 - c->contact_w[2 * f + !root];
+    }
     x.upper = *base;
     for (int i = 0; i < POISE_ANGLE_COUNT; i++)
         x.upper.angle[i] += fe->dang[i];
@@ -437,16 +513,6 @@ static void solve_root(const rs_ctx *c, int f, const poise_fk *base_fk, const rs
     /* Target: the captured COM plus the shifts. */
     poise_vec2 target = c->base_com[f];
     target.x += fe->shift.x, target.y += fe->shift.y;
-    if (fe->duv[0] != 0 || fe->duv[1] != 0) {
-        poise_xform feet[2] = {base_fk->joint[POISE_ANKLE_L], base_fk->joint[POISE_ANKLE_R]};
-        double u, v;
-        if (!poise_balance_uv(c->body, feet, root, c->base_com[f], &u, &v)) {
-            poise_vec2 p0 = poise_balance_point(c->body, feet, root, u, v);
-            poise_vec2 p1 =
-                poise_balance_point(c->body, feet, root, u + fe->duv[0], v + fe->duv[1]);
-            target.x += p1.x - p0.x, target.y += p1.y - p0.y;
-        }
-    }
 
     /* Warm start: the previous frame's offsets relative to its base (or the
      * blend's own offsets), and its Jacobian for this root. */
@@ -462,7 +528,49 @@ static void solve_root(const rs_ctx *c, int f, const poise_fk *base_fk, const rs
     poise_balance_options bo = c->opt.balance;
     bo.lo[0] += base_in.ankle_offset_x, bo.hi[0] += base_in.ankle_offset_x;
     bo.lo[1] += base_in.ankle_offset_z, bo.hi[1] += base_in.ankle_offset_z;
+    /* Reach with torso help: the bend of the last reaching frame is the start. */
+    const int help = fe->nreach > 0 && c->opt.reach_torso;
+    double upper0[POISE_ANGLE_COUNT], amp[POISE_AMP_COUNT] = {0};
+    if (help) {
+        memcpy(upper0, x.upper.angle, sizeof upper0);
+        if (st->amp_valid) memcpy(amp, st->amp, sizeof amp);
+        rs_torso_apply_amp(&c->help, upper0, amp, &x.upper);
+    }
     int status = poise_balance_search(&bo, target, balance_cb, &x, &bs, &br, NULL);
+    if (help) {
+        /* Rounds: the bend with the lower body held, then balance again, until the
+         * shoulders stay where the held solve put them (the shape solver's reach
+         * rounds, poise/shape_solver.h). */
+        rs_reach_problem p;
+        memset(&p, 0, sizeof p);
+        p.body = c->body, p.help = &c->help, p.upper0 = upper0, p.nreach = fe->nreach;
+        for (int r = 0; r < fe->nreach; r++) {
+            p.side[r] = fe->reach[r].side, p.target[r] = fe->reach[r].target;
+            p.weight[r] = fe->reach[r].weight, p.wrist_local[r] = x.wrist_local[r];
+        }
+        for (int round = 0; round < RS_REACH_ROUNDS; round++) {
+            rs_reach_hold(&p, &x.pose);
+            double prev[POISE_AMP_COUNT];
+            memcpy(prev, amp, sizeof prev);
+            rs_reach_optimize(&p, amp);
+            if (memcmp(prev, amp, sizeof amp) == 0) break; /* balanced already */
+            poise_vec3 sh[RS_MAX_REACH], t[RS_MAX_REACH];
+            rs_reach_chain(&p, amp, sh, t);
+            rs_torso_apply_amp(&c->help, upper0, amp, &x.upper);
+            status = poise_balance_search(&bo, target, balance_cb, &x, &bs, &br, NULL);
+            double moved = 0;
+            for (int r = 0; r < fe->nreach; r++) {
+                poise_vec3 a =
+                    x.fk.joint[fe->reach[r].side ? POISE_SHOULDER_R : POISE_SHOULDER_L].pos;
+                moved = fmax(moved, poise_v3_dist(a, sh[r]));
+            }
+            if (moved <= RS_REACH_SHOULDER_TOL) break;
+        }
+        out->reach_rounds = p.iterations;
+        out->reach_evals = p.evals;
+    }
+    st->amp_valid = help;
+    if (help) memcpy(st->amp, amp, sizeof amp);
     st->valid = bs.J_valid;
     st->delta[0] = bs.offset[0] - base_in.ankle_offset_x;
     st->delta[1] = bs.offset[1] - base_in.ankle_offset_z;
@@ -510,13 +618,13 @@ static void blend_pose(const poise_pose *a, const poise_pose *b, double w, poise
  * frame is solved on both roots, the two poses are cross-faded across the
  * switch, and the blend is read back and balanced again on the support foot:
  * the feet and the COM stay exact and the switch does not pop. */
-static void solve_frame(const rs_ctx *c, int f, const poise_fk *base_fk, const rs_frame *fe,
-                        rs_warm warm[2], poise_restyle_result *res) {
+static void solve_frame(const rs_ctx *c, int f, const rs_frame *fe, rs_warm warm[2],
+                        poise_restyle_result *res) {
     int root = c->contacts->support[f];
     frame_out o;
     int sw = c->switch_at ? c->switch_at[f] : -1;
     if (sw < 0) {
-        solve_root(c, f, base_fk, fe, root, &c->base[f], &warm[root], &o);
+        solve_root(c, f, fe, root, &c->base[f], &warm[root], &o);
     } else {
         /* sw = first frame on the new support; the window is [sw - H, sw + H). */
         int H = RS_SWITCH_HALF;
@@ -524,13 +632,14 @@ static void solve_frame(const rs_ctx *c, int f, const poise_fk *base_fk, const r
         double u = (f - (sw - H) + 0.5) / (2.0 * H);
         double w = u * u * (3 - 2 * u);
         frame_out a, b;
-        solve_root(c, f, base_fk, fe, old_root, &c->base[f], &warm[old_root], &a);
-        solve_root(c, f, base_fk, fe, new_root, &c->base[f], &warm[new_root], &b);
+        solve_root(c, f, fe, old_root, &c->base[f], &warm[old_root], &a);
+        solve_root(c, f, fe, new_root, &c->base[f], &warm[new_root], &b);
         poise_pose mid;
         blend_pose(&a.pose, &b.pose, w, &mid);
         rs_warm fix = warm[root];
-        solve_root(c, f, base_fk, fe, root, &mid, &fix, &o);
+        solve_root(c, f, fe, root, &mid, &fix, &o);
         o.evals += a.evals + b.evals;
+        o.reach_evals += a.reach_evals + b.reach_evals;
     }
     res->poses[f] = o.pose;
     res->com_target[f] = o.target;
@@ -538,6 +647,10 @@ static void solve_frame(const rs_ctx *c, int f, const poise_fk *base_fk, const r
     res->balance_failures += o.failed;
     res->frames_solved++;
     warm[0].evals += o.evals;
+    if (fe->nreach && c->opt.reach_torso) {
+        res->reach_frames++;
+        res->reach_evals_mean += o.reach_evals; /* a sum until the end */
+    }
     for (int s = 0; s < 2; s++)
         res->reach_error[f * 2 + s] = o.reach_err[s];
     if (o.has_gaze_err) res->gaze_error_max_deg = fmax(res->gaze_error_max_deg, o.gaze_err);
@@ -592,20 +705,17 @@ int poise_restyle(const poise_body *body, const poise_pose *poses, int n, double
     else
         poise_restyle_options_default(&c.opt);
     res->nframes = n, res->frame_time = frame_time;
-    if (alloc_result(res, n)) {
-        poise_restyle_result_free(res);
-        return poise_error_set(err, "restyle: out of memory");
-    }
-    if (poise_contacts_detect(body, poses, n, frame_time, &c.opt.contacts, &res->contacts, err)) {
-        poise_restyle_result_free(res);
-        return -1;
-    }
+    int status = -1;
+    if (alloc_result(res, n)) goto oom;
+    if (poise_contacts_detect(body, poses, n, frame_time, &c.opt.contacts, &res->contacts, err))
+        goto done;
     c.contacts = &res->contacts;
     c.base_com = malloc(sizeof *c.base_com * (size_t)n);
-    if (!c.base_com) {
-        poise_restyle_result_free(res);
-        return poise_error_set(err, "restyle: out of memory");
-    }
+    c.contact_w = malloc(sizeof *c.contact_w * 2 * (size_t)n);
+    c.support_w = malloc(sizeof *c.support_w * (size_t)n);
+    if (!c.base_com || !c.contact_w || !c.support_w) goto oom;
+    rs_contact_weights(c.contacts, frame_time, c.contact_w);
+    rs_support_weights(c.contacts, frame_time, c.support_w);
     for (int f = 0; f < n; f++) {
         poise_fk fk;
         poise_fk_compute(body, &poses[f], &fk);
@@ -614,37 +724,19 @@ int poise_restyle(const poise_body *body, const poise_pose *poses, int n, double
     }
     if (edit->exaggerate != 1) {
         c.readback = malloc(sizeof *c.readback * (size_t)n);
-        if (!c.readback) {
-            free(c.base_com);
-            poise_restyle_result_free(res);
-            return poise_error_set(err, "restyle: out of memory");
-        }
-        if (rs_readback_compute(&c, &res->readback)) {
-            free(c.readback);
-            free(c.base_com);
-            poise_restyle_result_free(res);
-            return poise_error_set(err, "restyle: out of memory");
-        }
+        if (!c.readback || rs_readback_compute(&c, &res->readback)) goto oom;
         res->has_readback = 1;
     }
+    if (mark_switches(&c)) goto oom;
+    if (edit->nreach) rs_torso_help_init(body, &c.help);
 
     rs_warm warm[2];
     memset(warm, 0, sizeof warm);
-    if (mark_switches(&c)) {
-        free(c.readback);
-        free(c.base_com);
-        poise_restyle_result_free(res);
-        return poise_error_set(err, "restyle: out of memory");
-    }
-    int status = 0;
-    for (int f = 0; f < n && !status; f++) {
+    for (int f = 0; f < n; f++) {
         poise_fk fk;
         poise_fk_compute(body, &poses[f], &fk);
         rs_frame fe;
-        if (build_frame(&c, f, &fk, &fe, err)) {
-            status = -1;
-            break;
-        }
+        if (build_frame(&c, f, &fk, &fe, err)) goto done;
         if (!fe.active && !c.opt.force_solve) {
             res->poses[f] = poses[f];
             res->com_target[f] = c.base_com[f];
@@ -653,21 +745,28 @@ int poise_restyle(const poise_body *body, const poise_pose *poses, int n, double
             continue;
         }
         res->touched[f] = fe.active;
-        solve_frame(&c, f, &fk, &fe, warm, res);
+        solve_frame(&c, f, &fe, warm, res);
         if (!fe.active) { /* forced: report whether anything moved */
             res->touched[f] = memcmp(&res->poses[f], &poses[f], sizeof poses[f]) != 0;
         }
     }
+    res->balance_evals_mean = res->frames_solved ? (double)warm[0].evals / res->frames_solved : 0;
+    if (res->reach_frames) res->reach_evals_mean /= res->reach_frames;
+    rs_metrics(&c, res);
+    status = 0;
+    goto done;
+oom:
+    poise_error_set(err, "restyle: out of memory");
+done:
     free(c.readback);
     free(c.switch_at);
+    free(c.base_com);
+    free(c.contact_w);
+    free(c.support_w);
     if (status) {
-        free(c.base_com);
         poise_restyle_result_free(res);
         return -1;
     }
-    res->balance_evals_mean = res->frames_solved ? (double)warm[0].evals / res->frames_solved : 0;
-    rs_metrics(&c, res);
-    free(c.base_com);
     res->time_s = now_s() - t0;
     return 0;
 }

@@ -65,20 +65,6 @@ static int torso_dofs(int out[16]) {
     return k;
 }
 
-/* Smoothed contact weight of a foot: the fraction of planted frames within
- * +-RB_CONTACT_HALF frames. Knee exaggeration and the support centre use it, so
- * neither jumps when a foot lands or lifts. */
-#define RB_CONTACT_HALF 4
-
-static double contact_weight(const poise_contacts *ct, int n, int f, int side) {
-    int k = 0, on = 0;
-    for (int g = f - RB_CONTACT_HALF; g <= f + RB_CONTACT_HALF; g++) {
-        if (g < 0 || g >= n) continue;
-        k++, on += ct->planted[2 * g + side];
-    }
-    return k ? (double)on / k : 0;
-}
-
 /* Support centre: the mean monitor point of each foot, weighted by contact. */
 static poise_vec2 support_centre(const poise_fk *fk, const double weight[2], int support) {
     double x = 0, z = 0, wsum = 0;
@@ -96,6 +82,60 @@ static double wrap(double a) {
     while (a <= -POISE_PI)
         a += 2 * POISE_PI;
     return a;
+}
+
+/* The read-back fields as one list of scalars (for smoothing over time). */
+#define RB_NFIELDS (POISE_ANGLE_COUNT + 3 + 2 + 2 + 2)
+
+static double *rb_field(rs_readback *rb, int k) {
+    if (k < POISE_ANGLE_COUNT) return &rb->dang[k];
+    k -= POISE_ANGLE_COUNT;
+    if (k < 3) return &rb->pelvis[k];
+    k -= 3;
+    if (k < 2) return &rb->knee[k];
+    k -= 2;
+    if (k < 2) return k ? &rb->com_shift.y : &rb->com_shift.x;
+    return &rb->swivel[k - 2];
+}
+
+/* Smoothing of the read-back over time: a Gaussian of RB_SMOOTH_S seconds. The
+ * exaggeration adds (K - 1) x the read-back to the pose, so any frame-to-frame
+ * spike the fit left in the source (a pelvis jerk at heel strike) would come out
+ * K times larger; smoothed, the added part is the slow stance alone and the
+ * source's own spikes stay its own. The mean (and so the mean stance) is kept. */
+#define RB_SMOOTH_S 0.1
+
+static int smooth_readback(rs_readback *rb, int n, double frame_time) {
+    double sigma = RB_SMOOTH_S / frame_time;
+    int half = (int)ceil(3 * sigma);
+    if (half < 1 || n < 3) return 0;
+    double *x = malloc(sizeof *x * (size_t)n), *k = malloc(sizeof *k * (size_t)(half + 1));
+    if (!x || !k) {
+        free(x);
+        free(k);
+        return -1;
+    }
+    for (int d = 0; d <= half; d++)
+        k[d] = exp(-0.5 * d * d / (sigma * sigma));
+    for (int field = 0; field < RB_NFIELDS; field++) {
+        for (int f = 0; f < n; f++)
+            x[f] = *rb_field(&rb[f], field);
+        if (field >= RB_NFIELDS - 2) /* swivels are angles: unwrap over time */
+            for (int f = 1; f < n; f++)
+                x[f] = x[f - 1] + wrap(x[f] - x[f - 1]);
+        for (int f = 0; f < n; f++) {
+            double sum = 0, wsum = 0;
+            for (int g = f - half; g <= f + half; g++) {
+                if (g < 0 || g >= n) continue;
+                double w = k[abs(g - f)];
+                sum += w * x[g], wsum += w;
+            }
+            *rb_field(&rb[f], field) = sum / wsum;
+        }
+    }
+    free(x);
+    free(k);
+    return 0;
 }
 
 int rs_readback_compute(rs_ctx *c, poise_readback_stats *st) {
@@ -161,12 +201,14 @@ int rs_readback_compute(rs_ctx *c, poise_readback_stats *st) {
         poise_lb_input in;
         poise_lower_body_read(b, p, root, &c->opt.lower_body, &in);
         rb->pelvis[0] = in.pelvis_x, rb->pelvis[2] = in.pelvis_z;
-        double cw[2] = {contact_weight(c->contacts, n, f, 0), contact_weight(c->contacts, n, f, 1)};
+        const double *cw = &c->contact_w[2 * f];
         /* Knees and the COM offset are exaggerated while both feet are planted
          * (weight ramping with the contacts): in single support the swinging
          * leg's knee is set by where the capture puts its foot, and the COM
          * travels over the support foot as the gait carries it. */
-        double both_w = both[f] = fmin(cw[0], cw[1]);
+        /* The product, not the smaller of the two: min() has a corner where the
+         * two ramps cross, in the middle of the double support. */
+        double both_w = both[f] = cw[0] * cw[1];
         rb->knee[0] = in.knee[0] * both_w, rb->knee[1] = in.knee[1] * both_w;
         poise_pose again = *p;
         poise_lower_body_solve(b, &in, &c->opt.lower_body, &again, NULL);
@@ -233,6 +275,12 @@ int rs_readback_compute(rs_ctx *c, poise_readback_stats *st) {
         poise_vec3 w =
             poise_v3_add(poise_v3_scale(heading[f][0], du), poise_v3_scale(heading[f][1], dv));
         rb->com_shift = (poise_vec2){w.x, w.z};
+    }
+    if (smooth_readback(c->readback, n, c->frame_time)) {
+        free(com_off);
+        free(heading);
+        free(both);
+        return -1;
     }
     st->residual_rms_deg = sqrt(sum_r2 / ((double)n * ntd)) / POISE_DEG;
     st->residual_max_deg = rmax / POISE_DEG;

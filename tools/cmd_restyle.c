@@ -141,6 +141,8 @@ static json_t *outcome_json(const char *in, const char *out, const clip_outcome 
     json_object_set_new(j, "frames_solved", json_integer(r->frames_solved));
     json_object_set_new(j, "balance_failures", json_integer(r->balance_failures));
     json_object_set_new(j, "balance_evals_mean", json_real(r->balance_evals_mean));
+    json_object_set_new(j, "reach_frames", json_integer(r->reach_frames));
+    json_object_set_new(j, "reach_evals_mean", json_real(r->reach_evals_mean));
     if (r->has_readback) {
         json_t *rb = json_object();
         json_object_set_new(rb, "residual_rms_deg", json_real(r->readback.residual_rms_deg));

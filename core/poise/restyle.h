@@ -20,7 +20,9 @@
  *    per-frame track) over a frame range with eased blends; during the blend the
  *    wrist target slides from where the base arm put the wrist to the target, with
  *    the elbow swivel of the base arm, so the blend starts exactly at the base
- *    pose;
+ *    pose; when the arm alone falls short the torso bends just enough to help
+ *    (the shape solver's optimisation over torso amplitude offsets, see
+ *    poise_restyle_options.reach_torso);
  *  - gaze: the head turns toward a target with weight w(t) * weight.
  * Each frame's balance search is warm-started from the last frame's solution
  * (offsets relative to the base and the Jacobian), so consecutive frames move
@@ -36,7 +38,9 @@
  * mean. Scaling by K moves every parameter to ref + K (param - ref); the part of
  * each DOF the parameters do not explain (the residual) is kept, and the pose is
  * re-solved with balance and contacts held. Pelvis Y is not scaled (a moving clip
- * has no neutral heading).
+ * has no neutral heading); knees and the COM offset are scaled by the smoothed
+ * double-support weight; the read-back is smoothed over time (50 ms Gaussian) so
+ * the source's own frame-to-frame spikes are not multiplied by K.
  *
  * Frames: the world frame of DESIGN.md (metres, radians, Y up). Times are frame
  * numbers (double, 0-based) in this API; the edit file may give seconds
@@ -178,7 +182,23 @@ typedef struct poise_restyle_options {
     poise_contact_options contacts; /* foot contact detection */
     poise_balance_options balance;  /* COM search: tol default 1e-5 m, max_evals 24 */
     poise_lb_options lower_body;    /* lower-body IK trade-offs (defaults) */
-    poise_head_options head;        /* gaze split between neck and head */
+    /* 1 (default): the lower-body trade-off follows the free (non-root) foot's
+     * contact. While it is planted the legs are a closed chain: holding both
+     * knees at their requests and the COM on its target leaves only the pelvis
+     * to give, and it tilts (tens of degrees on a posture restyle of a
+     * wide-stance CMU frame) and jumps between branches. So the free knee gives
+     * instead: POISE_LB_BLEND with knee_weight = 1 - the free foot's smoothed
+     * contact weight (a swinging leg keeps its knee exactly, paper default; a
+     * planted one takes the length its hip-ankle distance asks). 0:
+     * lower_body.tradeoff as given on every frame. */
+    int planted_tradeoff;
+    /* 1 (default): reaches bend the torso when the arm alone falls short - the
+     * shape solver's optimisation (poise/shape_solver.h: amplitude penalties and
+     * a reach penalty on the shoulder-target distance, its default shapes and
+     * weights) over torso amplitude offsets on top of the composed pose, so the
+     * torso bends only as far as the reach needs. 0: the arm alone. */
+    int reach_torso;
+    poise_head_options head; /* gaze split between neck and head */
     /* 1: solve every frame, even those the edit leaves untouched (tests use it to
      * prove the composition is the identity at zero). Default 0: copied exactly. */
     int force_solve;
@@ -186,10 +206,6 @@ typedef struct poise_restyle_options {
      * acceleration exceeds pop_factor x the source's 99th percentile for that
      * joint (floored at pop_floor rad/s^2), outside blend windows. Defaults 2, 1. */
     double pop_factor, pop_floor;
-    /* Worker threads: the clip is cut into this many chunks solved in parallel
-     * (each chunk warm-starts from its own first frame; balance is exact, so the
-     * result differs only within the balance tolerance). Default 1. */
-    int threads;
 } poise_restyle_options;
 
 void poise_restyle_options_default(poise_restyle_options *opt);
@@ -234,6 +250,8 @@ typedef struct poise_restyle_result {
                                         accel / bound */
     int balance_failures;            /* frames whose balance search did not converge */
     double balance_evals_mean;       /* pose evaluations per solved frame */
+    int reach_frames;                /* frames solved with a reach (torso help) */
+    double reach_evals_mean;         /* torso-help objective evaluations per such frame */
     int frames_solved;
     double time_s; /* wall time of the restyle (not the fit) */
     int has_readback;

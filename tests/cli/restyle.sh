@@ -6,6 +6,8 @@
 #   `poise convert` writes of it (every channel exact); on the canonical rig a
 #   canonical clip restyled at 0 is identical; --exaggerate 1 likewise;
 # - an edit file naming a source joint (Hand_R) as gaze target works;
+# - the example docs/examples/edits/reach-and-look.json meets its reach target
+#   (beyond the arm: the torso bends) within 1 mm, without pops;
 # - bad input (unknown set, malformed edit file with line:column, keys out of
 #   order, unknown target joint, bad flags) -> one line "poise: error: ..." and a
 #   non-zero exit, and an existing OUT is left untouched;
@@ -84,6 +86,21 @@ cat >"$T/gaze.json" <<'JEOF'
  "gaze": [{"target": "Hand_R", "frames": [30, 60], "blend_in": 10, "blend_out": 10}]}
 JEOF
 "$POISE" restyle "$IN" --edit "$T/gaze.json" -o "$T/gaze.bvh" --report "$T/gaze.json.out" >/dev/null && ok || fail "gaze at a source joint"
+
+# The documented example: a reach beyond the arm (the torso bends to help) with
+# a gaze and a recoil, on the source rig; the target is met within 1 mm.
+"$POISE" restyle "$IN" --edit "$POISE_SOURCE_DIR/docs/examples/edits/reach-and-look.json" \
+    -o "$T/reach.bvh" --report "$T/reach.json" >/dev/null || fail "reach-and-look example"
+$PY - "$T/reach.json" <<'PYEOF' && ok || fail "reach-and-look figures"
+import json, sys
+r = json.load(open(sys.argv[1]))
+print("  reach-and-look.json: reach error %.2e m, pops %d, COM %.2e m, slide %.4f mm, %.0f torso-help "
+      "evaluations per reach frame, %.0f frames/s (restyle alone)"
+      % (r["reach_error_max_m"], r["pops"], r["com_error_max_m"], r["foot_slide_max_mm"],
+         r["reach_evals_mean"], r["frames"] / r["restyle_time_s"]))
+assert r["reach_error_max_m"] <= 1e-3 and r["pops"] == 0, r
+assert r["com_error_max_m"] <= 0.01 and r["foot_slide_max_mm"] <= 2, r
+PYEOF
 
 # Bad input.
 expect_fail "unknown shape set 'slouch'" "$IN" --set slouch --intensity 1 -o "$T/out.bvh"

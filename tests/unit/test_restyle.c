@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "poise/arms.h"
 #include "poise/bvh.h"
 #include "poise/fit.h"
 #include "poise/restyle.h"
@@ -51,6 +52,15 @@ static void one_layer(poise_edit *e, const char *set, double intensity) {
     poise_error err;
     CHECK(poise_shape_set_builtin(set, &e->layer[0].set, &err) == 0, "%s", err.message);
     poise_curve_constant(&e->layer[0].intensity, intensity);
+}
+
+static int restyle_opt(const fitted *c, const poise_edit *e, const poise_restyle_options *o,
+                       poise_restyle_result *r) {
+    poise_error err;
+    int rc =
+        poise_restyle(&c->fit.body, c->fit.poses, c->fit.nframes, c->fit.frame_time, e, o, r, &err);
+    CHECK(rc == 0, "restyle: %s", err.message);
+    return rc;
 }
 
 static int restyle(const fitted *c, const poise_edit *e, int force, poise_restyle_result *r) {
@@ -186,74 +196,152 @@ static void test_transfer_untouched(const fitted *c, const poise_restyle_result 
     poise_clip_free(&out);
 }
 
-static void test_reach(const fitted *c) {
-    /* Left wrist (the guide gesture uses the right arm) to a point 0.35 m in front
-     * of its frame-40 shoulder and 0.15 m below, held over frames 40-80. */
+/* A left-wrist target d_fwd in front of the frame-40 shoulder (heading frame),
+ * 5 cm to the left and d_down below it, held over frames 40-80 (blends 12 in, 5
+ * out), the head looking at it. */
+static void reach_edit(const fitted *c, double d_fwd, double d_down, poise_edit *e) {
     poise_fk fk;
     poise_fk_compute(&c->fit.body, &c->fit.poses[40], &fk);
-    poise_vec3 ex, ez;
     poise_vec3 fwd = poise_quat_rotate(c->fit.poses[40].root_rot, poise_v3(0, 0, 1));
     fwd.y = 0;
-    ez = poise_v3_normalize(fwd);
-    ex = poise_v3(ez.z, 0, -ez.x);
+    poise_vec3 ez = poise_v3_normalize(fwd), ex = poise_v3(ez.z, 0, -ez.x);
     poise_vec3 target =
         poise_v3_add(fk.joint[POISE_SHOULDER_L].pos,
-                     poise_v3_add(poise_v3_scale(ez, 0.35), poise_v3_scale(ex, 0.05)));
-    target.y -= 0.15;
-    poise_edit e;
-    poise_edit_init(&e);
-    e.nreach = 1;
-    e.reach[0].side = POISE_LEFT;
-    e.reach[0].target.kind = POISE_POINT_FIXED;
-    e.reach[0].target.fixed = target;
-    e.reach[0].window = (poise_window){40, 80, 12, 5, POISE_EASE_IN_OUT};
-    e.ngaze = 1;
-    e.gaze[0].target = e.reach[0].target;
-    e.gaze[0].window = e.reach[0].window;
-    e.gaze[0].weight = 1;
-    poise_restyle_result r;
-    if (restyle(c, &e, 0, &r)) return;
-    double hold_max = 0;
-    int hold_frames = 0;
-    for (int f = 40; f <= 80; f++) {
-        double d = r.reach_error[2 * f + POISE_LEFT];
-        hold_max = fmax(hold_max, d), hold_frames += !isnan(d);
-    }
-    /* Smooth blends: the wrist's frame-to-frame acceleration in the blends stays
-     * within that of the hold + base motion (no jumps). */
-    double wacc_blend = 0, wacc_src = 0;
-    for (int f = 1; f + 1 < r.nframes; f++) {
+                     poise_v3_add(poise_v3_scale(ez, d_fwd), poise_v3_scale(ex, 0.05)));
+    target.y -= d_down;
+    poise_edit_init(e);
+    e->nreach = 1;
+    e->reach[0].side = POISE_LEFT;
+    e->reach[0].target.kind = POISE_POINT_FIXED;
+    e->reach[0].target.fixed = target;
+    e->reach[0].window = (poise_window){40, 80, 12, 5, POISE_EASE_IN_OUT};
+    e->ngaze = 1;
+    e->gaze[0].target = e->reach[0].target;
+    e->gaze[0].window = e->reach[0].window;
+    e->gaze[0].weight = 1;
+}
+
+/* Largest frame-to-frame acceleration of the left wrist in the blends (frames
+ * 27-41 and 79-84), mm/frame^2, and the source's largest anywhere. */
+static void wrist_accel(const fitted *c, const poise_restyle_result *r, double *blend,
+                        double *src) {
+    *blend = *src = 0;
+    for (int f = 1; f + 1 < r->nframes; f++) {
         poise_vec3 p[3], q[3];
         for (int k = 0; k < 3; k++) {
             poise_fk a, b;
-            poise_fk_compute(&c->fit.body, &r.poses[f - 1 + k], &a);
+            poise_fk_compute(&c->fit.body, &r->poses[f - 1 + k], &a);
             poise_fk_compute(&c->fit.body, &c->fit.poses[f - 1 + k], &b);
             p[k] = a.joint[POISE_WRIST_L].pos, q[k] = b.joint[POISE_WRIST_L].pos;
         }
         double ap = poise_v3_norm(poise_v3_add(poise_v3_sub(p[2], poise_v3_scale(p[1], 2)), p[0]));
         double aq = poise_v3_norm(poise_v3_add(poise_v3_sub(q[2], poise_v3_scale(q[1], 2)), q[0]));
-        if ((f >= 27 && f <= 41) || (f >= 79 && f <= 86)) wacc_blend = fmax(wacc_blend, ap);
-        wacc_src = fmax(wacc_src, aq);
+        if ((f >= 27 && f <= 41) || (f >= 79 && f <= 84)) *blend = fmax(*blend, ap * 1000);
+        *src = fmax(*src, aq * 1000);
     }
-    check_note("reach + gaze over frames 40-80 of guide_normal (blends 12 in, 5 out): wrist error "
-               "max %.2e m over %d "
-               "hold frames, reach_error_max_m %.2e, gaze error %.2f deg; wrist acceleration in "
-               "the blends %.2f mm/frame^2 vs the source's largest %.2f; pops %d, %.0f frames/s",
-               hold_max, hold_frames, r.reach_error_max_m, r.gaze_error_max_deg, wacc_blend * 1000,
-               wacc_src * 1000, r.pops, r.nframes / fmax(r.time_s, 1e-9));
-    CHECK(hold_frames == 41, "reach error on every hold frame (%d)", hold_frames);
-    CHECK(hold_max <= 1e-3, "reach within 1 mm (%.3g m)", hold_max);
-    /* An eased blend over T frames moving the wrist by D peaks at 6 D / T^2. */
+}
+
+/* An eased blend over T frames moving the wrist by D peaks at 6 D / T^2:
+ * the ideal peak of the reach's blends (12 frames in, 5 out), mm/frame^2. */
+static double ideal_blend_accel(const fitted *c, const poise_edit *e) {
     poise_fk f0, f1;
     poise_fk_compute(&c->fit.body, &c->fit.poses[28], &f0);
     poise_fk_compute(&c->fit.body, &c->fit.poses[85], &f1);
-    double d_in = poise_v3_dist(f0.joint[POISE_WRIST_L].pos, target);
-    double d_out = poise_v3_dist(f1.joint[POISE_WRIST_L].pos, target);
-    double ideal = fmax(6 * d_in / (12.0 * 12.0), 6 * d_out / (5.0 * 5.0));
-    check_note("eased-blend ideal peak %.2f mm/frame^2", ideal * 1000);
+    double d_in = poise_v3_dist(f0.joint[POISE_WRIST_L].pos, e->reach[0].target.fixed);
+    double d_out = poise_v3_dist(f1.joint[POISE_WRIST_L].pos, e->reach[0].target.fixed);
+    return 1000 * fmax(6 * d_in / (12.0 * 12.0), 6 * d_out / (5.0 * 5.0));
+}
+
+static double hold_error(const poise_restyle_result *r, int *frames) {
+    double m = 0;
+    *frames = 0;
+    for (int f = 40; f <= 80; f++) {
+        double d = r->reach_error[2 * f + POISE_LEFT];
+        if (!isnan(d)) m = fmax(m, d), (*frames)++;
+    }
+    return m;
+}
+
+static void test_reach(const fitted *c) {
+    /* Within the arm's reach (0.35 m ahead, 0.15 m below the shoulder): the arm
+     * alone reaches it, the torso does not bend. */
+    poise_edit e;
+    reach_edit(c, 0.35, 0.15, &e);
+    poise_restyle_result r, arm_only;
+    if (restyle(c, &e, 0, &r)) return;
+    int hold_frames;
+    double hold_max = hold_error(&r, &hold_frames), wacc_blend, wacc_src;
+    wrist_accel(c, &r, &wacc_blend, &wacc_src);
+    double ideal = ideal_blend_accel(c, &e);
+    check_note(
+        "reach + gaze within the arm's reach over frames 40-80 of guide_normal (blends 12 "
+        "in, 5 out): wrist error max %.2e m over %d hold frames, reach_error_max_m %.2e, gaze "
+        "error %.2f deg; wrist acceleration in the blends %.2f mm/frame^2 (eased-blend ideal "
+        "%.2f) vs the source's largest %.2f; pops %d, %.1f torso-help evaluations per reach "
+        "frame, %.0f frames/s",
+        hold_max, hold_frames, r.reach_error_max_m, r.gaze_error_max_deg, wacc_blend, ideal,
+        wacc_src, r.pops, r.reach_evals_mean, r.nframes / fmax(r.time_s, 1e-9));
+    CHECK(hold_frames == 41, "reach error on every hold frame (%d)", hold_frames);
+    CHECK(hold_max <= 1e-3, "reach within 1 mm (%.3g m)", hold_max);
     CHECK(wacc_blend <= 1.5 * ideal + 2 * wacc_src, "blends smooth");
     CHECK(r.foot_slide_max_mm <= 2.0, "feet planted while reaching");
+    /* The one pop: the head at frame 43, just after the gaze blend, holding the
+     * gaze point while the chest moves (the source's head is still: its bound
+     * is the 20 rad/s^2 floor). */
     CHECK(r.pops <= 1, "no more than one pop outside the blends (%d)", r.pops);
+    poise_restyle_options ro;
+    poise_restyle_options_default(&ro);
+    ro.reach_torso = 0;
+    if (!restyle_opt(c, &e, &ro, &arm_only)) {
+        CHECK(memcmp(r.poses, arm_only.poses, sizeof *r.poses * (size_t)r.nframes) == 0,
+              "a target the arm reaches alone does not bend the torso (poses identical to the "
+              "arm-only reach)");
+        poise_restyle_result_free(&arm_only);
+    }
+    poise_restyle_result_free(&r);
+
+    /* Beyond the arm (0.45 m ahead, 0.2 m below): the torso bends just enough. */
+    reach_edit(c, 0.45, 0.2, &e);
+    if (restyle_opt(c, &e, &ro, &arm_only)) return;
+    if (restyle(c, &e, 0, &r)) {
+        poise_restyle_result_free(&arm_only);
+        return;
+    }
+    hold_max = hold_error(&r, &hold_frames);
+    wrist_accel(c, &r, &wacc_blend, &wacc_src);
+    ideal = ideal_blend_accel(c, &e);
+    /* How far the torso bent, and where the shoulder ended: the reach penalty is
+     * free up to 0.9 of the arm's reach, so a torso bending only as needed puts
+     * the shoulder just inside it, not much closer. */
+    double bend_max = 0, sh_min = INFINITY, sh_max = 0, full;
+    poise_xform id = poise_xform_identity();
+    poise_arm_reach(&c->fit.body, POISE_LEFT, &id, poise_v3(0, 0, 0), NULL, &full, NULL);
+    for (int f = 40; f <= 80; f++) {
+        for (int i = POISE_DOF_ABDOMEN_X; i <= POISE_DOF_CHEST_Z; i++)
+            bend_max = fmax(bend_max, fabs(r.poses[f].angle[i - 6] - c->fit.poses[f].angle[i - 6]));
+        poise_fk fk;
+        poise_fk_compute(&c->fit.body, &r.poses[f], &fk);
+        double d = poise_v3_dist(fk.joint[POISE_SHOULDER_L].pos, e.reach[0].target.fixed);
+        sh_min = fmin(sh_min, d / full), sh_max = fmax(sh_max, d / full);
+    }
+    check_note("reach + gaze beyond the arm (torso help) on guide_normal: arm alone misses by %.1f "
+               "mm; with the torso %.2e m over %d hold frames; largest spine DOF change %.1f deg; "
+               "shoulder-target %.3f-%.3f of the arm's reach (free up to 0.9); wrist acceleration "
+               "in the blends %.2f mm/frame^2 (ideal %.2f); pops %d (arm alone %d), COM error "
+               "%.1e m, %.0f torso-help evaluations per reach frame, %.0f frames/s",
+               arm_only.reach_error_max_m * 1000, hold_max, hold_frames, bend_max / POISE_DEG,
+               sh_min, sh_max, wacc_blend, ideal, r.pops, arm_only.pops, r.com_error_max_m,
+               r.reach_evals_mean, r.nframes / fmax(r.time_s, 1e-9));
+    CHECK(arm_only.reach_error_max_m > 0.02, "the target is beyond the arm alone");
+    CHECK(hold_frames == 41 && hold_max <= 1e-3, "torso + arm reach it within 1 mm (%.3g m)",
+          hold_max);
+    CHECK(bend_max > 5 * POISE_DEG, "the torso bends");
+    CHECK(sh_max <= 1.0 && sh_min >= 0.85, "bent only as far as needed (shoulder %.3f-%.3f)",
+          sh_min, sh_max);
+    CHECK(wacc_blend <= 1.5 * ideal + 2 * wacc_src, "blends smooth");
+    CHECK(r.pops <= arm_only.pops, "the bend adds no pops (%d vs %d)", r.pops, arm_only.pops);
+    CHECK(r.com_error_max_m <= 0.01 && r.foot_slide_max_mm <= 2.0, "balance and feet held");
+    poise_restyle_result_free(&arm_only);
     poise_restyle_result_free(&r);
 }
 
@@ -303,10 +391,9 @@ int main(void) {
                        st.flexion_deg, sx.flexion_deg, neutral, want, r.readback.explained,
                        r.readback.residual_rms_deg, r.readback.residual_max_deg,
                        r.readback.lower_body_error_mm);
-            /* Known shortfall (docs/restyle.md): exaggerating a walk still pops on
-             * 8-11% of its frames (pelvis and hips around support
-             * switches); this guards against it getting worse. */
-            check_quality("exaggerate 1.5 on walk_tired", &r, r.nframes * 3 / 20);
+            /* The issue's bound: no pop outside blend windows (docs/restyle.md,
+             * "Exaggeration": smooth contact weights and a smoothed read-back). */
+            check_quality("exaggerate 1.5 on walk_tired", &r, 0);
             CHECK(sx.flexion_deg > st.flexion_deg + 0.5 * (want - st.flexion_deg),
                   "flexion moves toward 1.5x its offset");
             CHECK(fabs(sx.flexion_deg - want) < 0.5 * fabs(want - neutral), "not far past it");
@@ -329,9 +416,10 @@ int main(void) {
         if (!c.ok) continue;
         one_layer(&e, "posture", -0.8);
         if (!restyle(&c, &e, 0, &r)) {
-            /* CMU 131_01: the source itself pops on 8 of these frames and one
-             * frame's balance search stops short; allow a few. */
-            check_quality(more[i], &r, i == 2 ? 12 : 0);
+            /* CMU 131_01: 4 pops (hips, pelvis) where the fit's root ankle Z
+             * swings between its +-35 deg limits within a few frames (frames
+             * 135-136, 232, 290; docs/restyle.md); allow a little margin. */
+            check_quality(more[i], &r, i == 2 ? 6 : 0);
             poise_restyle_result_free(&r);
         }
         if (i == 1) test_reach(&c); /* guide: the actor stands */
