@@ -571,14 +571,20 @@ extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camer
                                                            prior_px / sigma_rot_rad),
                                  nullptr, q);
     }
+    // Lengths held to their start by 100 px per metre (0.5 px per 5 mm): a
+    // length and the placements of its child segment's tags along the bone
+    // are nearly a gauge, which joint motion alone resolves. 1000 px/m (the
+    // old weight, 30x the placements' prior) pinned every length at the start
+    // body; studio4 MPJPE 9.9 -> 8.9 mm over the whole motion (3 frames/s),
+    // 14.0 -> 13.7 mm on its first 24 frames; 33 px/m let one frame diverge.
     struct LengthPrior : public ceres::SizedCostFunction<kNB, kNB> {
         double start[kNB];
         bool Evaluate(double const *const *p, double *r, double **J) const override {
             for (int i = 0; i < kNB; i++)
-                r[i] = 1000.0 * (p[0][i] - start[i]);
+                r[i] = 100.0 * (p[0][i] - start[i]);
             if (J && J[0])
                 for (int i = 0; i < kNB * kNB; i++)
-                    J[0][i] = i % (kNB + 1) == 0 ? 1000.0 : 0.0;
+                    J[0][i] = i % (kNB + 1) == 0 ? 100.0 : 0.0;
             return true;
         }
     };

@@ -379,7 +379,11 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     if (!all || !frame_of) rc = poise_error_set(err, "fit: out of memory");
     if (!rc && T->opt->fit_placements && T->opt->fit_proportions) {
         /* One problem: poses, lengths and placements, placements held near the
-         * nominal layout (sigma 2 cm, 3 deg, against 0.5 px corners). */
+         * nominal layout (sigma 1.5 cm, 4 deg, against 0.5 px corners: the
+         * size of a hand-placed tag's error, and of studio4's perturbation;
+         * 2 cm / 3 deg gave 15.9 vs 14.0 mm MPJPE on 30 frames, 14.2 vs 9.9 on
+         * the whole motion at 3 frames/s; 30 calibration frames instead of 20
+         * did not help). */
         int *tag_of = malloc(sizeof *tag_of * (size_t)(total > 0 ? total : 1));
         poise_xform *place = malloc(sizeof *place * (size_t)T->ntags);
         poise_xform *nominal = malloc(sizeof *nominal * (size_t)T->ntags);
@@ -407,7 +411,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             o.max_iterations = 50;
             o.function_tolerance = 1e-8;
             rc = poise_ceres_calibrate_subject(&T->body, T->cams, all, frame_of, tag_of, n, k,
-                                               place, nominal, T->ntags, 0.02, 3 * POISE_DEG, 0.5,
+                                               place, nominal, T->ntags, 0.015, 4 * POISE_DEG, 0.5,
                                                T->opt->huber_px, &o, cp, NULL, err);
         }
         for (int t = 0; t < T->ntags && !rc; t++)

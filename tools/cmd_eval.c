@@ -22,11 +22,16 @@ static const char eval_help[] =
     "  per joint      mean position error of each point, millimetres\n"
     "  angle RMS      RMS over frames and the 18 non-root joints of the angle\n"
     "                 between the local rotations, degrees\n"
+    "                 (includes twists about a segment that positions cannot see)\n"
+    "  segment dir    RMS over frames and segments of the angle between the world\n"
+    "                 directions of each segment (parent joint to joint or end\n"
+    "                 site), degrees: twist-free\n"
     "  root           mean pelvis position error (mm), RMS orientation error (deg)\n"
     "Both clips must have the same number of frames.\n"
     "\n"
     "options:\n"
     "  --json       one JSON object: frames, mpjpe_mm, max_error_mm, angle_rms_deg,\n"
+    "               segment_dir_rms_deg,\n"
     "               root_pos_mm, root_angle_deg, per_joint_mm (object by joint or\n"
     "               end-site name), per_joint_angle_deg (object by joint name)\n"
     "  -h, --help   this text\n"
@@ -67,7 +72,9 @@ static int load_canonical(const char *path, canon *c, poise_error *err) {
 static void print_text(const poise_eval_result *r) {
     printf("frames          %d\n", r->nframes);
     printf("MPJPE           %.3f mm (max %.3f mm)\n", r->mpjpe_mm, r->max_error_mm);
-    printf("joint angle RMS %.3f deg\n", r->angle_rms_deg);
+    printf("joint angle RMS %.3f deg (local rotations, twists included)\n", r->angle_rms_deg);
+    printf("segment dir RMS %.3f deg (world segment directions, twist-free)\n",
+           r->segment_dir_rms_deg);
     printf("root            %.3f mm, %.3f deg\n", r->root_pos_mm, r->root_angle_deg);
     printf("per joint (mm):\n");
     for (int t = 0; t < POISE_RIGMAP_TARGET_COUNT; t++)
@@ -80,6 +87,7 @@ static int print_json(const poise_eval_result *r) {
     json_object_set_new(o, "mpjpe_mm", json_real(r->mpjpe_mm));
     json_object_set_new(o, "max_error_mm", json_real(r->max_error_mm));
     json_object_set_new(o, "angle_rms_deg", json_real(r->angle_rms_deg));
+    json_object_set_new(o, "segment_dir_rms_deg", json_real(r->segment_dir_rms_deg));
     json_object_set_new(o, "root_pos_mm", json_real(r->root_pos_mm));
     json_object_set_new(o, "root_angle_deg", json_real(r->root_angle_deg));
     json_t *pj = json_object(), *pa = json_object();

@@ -127,12 +127,18 @@ int poise_fit_rigmap_canonical(const poise_clip *clip, poise_rigmap *map);
  * with its own proportions). Points: the 19 joints and 5 end sites. */
 typedef struct poise_eval_result {
     int nframes;
-    double mpjpe_mm;       /* mean over frames and points of |p_test - p_truth| */
-    double max_error_mm;   /* largest single point error */
-    double angle_rms_deg;  /* RMS over frames and the 18 non-root joints of the
-                              angle of R_truth^-1 R_test (local rotations) */
-    double root_pos_mm;    /* mean root (pelvis) position error */
-    double root_angle_deg; /* RMS root orientation error */
+    double mpjpe_mm;      /* mean over frames and points of |p_test - p_truth| */
+    double max_error_mm;  /* largest single point error */
+    double angle_rms_deg; /* RMS over frames and the 18 non-root joints of the
+                             angle of R_truth^-1 R_test (local rotations) */
+    /* RMS over frames and segments of the angle between the truth's and the
+     * test's world direction of each segment (parent joint -> joint or end
+     * site; segments shorter than 1 mm skipped). Blind to twist about a
+     * segment, which joint and end-site positions cannot see (wrist roll, head
+     * yaw under the head top); angle_rms_deg includes those twists. */
+    double segment_dir_rms_deg;
+    double root_pos_mm;                         /* mean root (pelvis) position error */
+    double root_angle_deg;                      /* RMS root orientation error */
     double point_mm[POISE_RIGMAP_TARGET_COUNT]; /* mean error per point (targets
                                                   order: joints, then end sites) */
     double joint_angle_deg[POISE_JOINT_COUNT];  /* RMS angle error per joint */

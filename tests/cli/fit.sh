@@ -12,8 +12,9 @@
 #   frame counts, eval of a non-canonical clip, both --clip and --tracks;
 # - tracks: synth studio4 (24 frames; the synth renders ~3 camera-frames/s) -> poise track -> poise fit --tracks with
 #   only what a user has (videos, rig, nominal layout): report keys, frame count,
-#   MPJPE against truth.bvh printed and bounded (<= 25 mm, see docs/fitting.md for
-#   the measured figures; the issue's 5 mm is NOT reached yet); 30% of detections dropped plus a 10-frame
+#   MPJPE against truth.bvh printed and bounded (<= 16 mm, measured 13.7; the
+#   issue's 5 mm is NOT reached yet, see docs/fitting.md), the twist-free segment
+#   direction RMS printed next to the joint-angle RMS; 30% of detections dropped plus a 10-frame
 #   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
 #   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
 set -u
@@ -67,7 +68,7 @@ if "$POISE" fit --clip "$A" -o "$T/refit.bvh" 2>"$T/refit.err"; then
         $PY - "$T/eval.json" <<'EOF' && ok || fail "eval of the canonical refit"
 import json, sys
 r = json.load(open(sys.argv[1]))
-for k in ("mpjpe_mm", "angle_rms_deg", "per_joint_mm", "root_pos_mm"):
+for k in ("mpjpe_mm", "angle_rms_deg", "segment_dir_rms_deg", "per_joint_mm", "root_pos_mm"):
     assert k in r, k
 assert isinstance(r["per_joint_mm"], dict) and "wrist_r" in r["per_joint_mm"]
 print("canonical refit: MPJPE %.4f mm, angle RMS %.3f deg" % (r["mpjpe_mm"], r["angle_rms_deg"]))
@@ -149,10 +150,11 @@ for k in ("frames", "reprojection_rms_px", "flagged_frames", "time_s", "per_came
           "per_tag_rms_px", "placements", "body"):
     assert k in r, k
 assert r["frames"] == 24, r["frames"]
-print("studio4 (24 frames): MPJPE %.1f mm, angle RMS %.2f deg, reprojection RMS %.3f px, "
-      "%d flagged, %.0f frames/s" % (e["mpjpe_mm"], e["angle_rms_deg"], r["reprojection_rms_px"],
-                                     len(r["flagged_frames"]), r["frames"] / r["time_s"]))
-assert e["mpjpe_mm"] <= 25.0, e["mpjpe_mm"]
+print("studio4 (24 frames): MPJPE %.1f mm, angle RMS %.2f deg (segment directions %.2f deg), "
+      "reprojection RMS %.3f px, %d flagged, %.0f frames/s"
+      % (e["mpjpe_mm"], e["angle_rms_deg"], e["segment_dir_rms_deg"], r["reprojection_rms_px"],
+         len(r["flagged_frames"]), r["frames"] / r["time_s"]))
+assert e["mpjpe_mm"] <= 16.0, e["mpjpe_mm"]
 assert r["reprojection_rms_px"] < 2.0, r["reprojection_rms_px"]
 EOF
     else
