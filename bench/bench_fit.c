@@ -1,8 +1,11 @@
 /* bench_fit: frames per second of poise_fit_clip (clip refit) on a BVH clip.
  *   bench_fit CLIP.bvh [threads] [repeats]
- * Prints frames, wall time per stage and frames/s (best of `repeats`, default 3). */
+ * Prints frames, wall time per stage and frames/s (best of `repeats`, default 3),
+ * and the process CPU time per frame (all threads; on a shared machine the wall
+ * time mostly measures the load). */
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "poise/bvh.h"
 #include "poise/fit.h"
@@ -25,11 +28,15 @@ int main(int argc, char **argv) {
     poise_fit_clip_options_default(&opt);
     opt.threads = threads;
     if (getenv("BENCH_FIT_NO_PREDICT")) opt.predict = 0;
-    double best = 1e30, best_cal = 0, med = 0, mx = 0, it = 0;
+    double best = 1e30, best_cal = 0, med = 0, mx = 0, it = 0, best_cpu = 1e30;
     int rounds = 0;
     for (int r = 0; r < repeats; r++) {
         poise_fit_clip_result res;
-        if (poise_fit_clip(&clip, &map, &opt, &res, &err)) {
+        clock_t c0 = clock();
+        int rc = poise_fit_clip(&clip, &map, &opt, &res, &err);
+        double cpu = (double)(clock() - c0) / CLOCKS_PER_SEC;
+        if (cpu < best_cpu) best_cpu = cpu;
+        if (rc) {
             fprintf(stderr, "bench_fit: %s\n", err.message);
             return 1;
         }
@@ -40,8 +47,9 @@ int main(int argc, char **argv) {
     }
     printf(
         "clip refit: %d frames, %d threads: %.3f s (calibration %.3f s, %d rounds), %.0f frames/s; "
-        "median error %.2f mm (max %.1f), %.1f iterations/frame\n",
-        clip.nframes, threads, best, best_cal, rounds, clip.nframes / best, med, mx, it);
+        "CPU %.2f ms/frame; median error %.2f mm (max %.1f), %.1f iterations/frame\n",
+        clip.nframes, threads, best, best_cal, rounds, clip.nframes / best,
+        1e3 * best_cpu / clip.nframes, med, mx, it);
     poise_clip_free(&clip);
     return 0;
 }
