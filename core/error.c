@@ -4,12 +4,20 @@
 #include <stdio.h>
 #include <string.h>
 
+/* Messages are one line (the CLI prints "poise: error: <message>"): control
+ * bytes that arrive from file contents quoted into a message become '?'. */
+static void one_line(char *s) {
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || (unsigned char)*s == 0x7f) *s = '?';
+}
+
 int poise_error_set(poise_error *err, const char *fmt, ...) {
     if (!err) return -1;
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(err->message, sizeof err->message, fmt, ap);
     va_end(ap);
+    one_line(err->message);
     return -1;
 }
 
@@ -31,6 +39,7 @@ int poise_error_prefix(poise_error *err, const char *fmt, ...) {
     if (m > room) m = room;
     memcpy(err->message + n + 2, old, m);
     err->message[n + 2 + m] = '\0';
+    one_line(err->message);
     return -1;
 }
 
