@@ -34,6 +34,7 @@ die() {
 # Each line: a check, then the Debian package that satisfies it.
 #   cmd:NAME  satisfied when the command NAME is on PATH (use what is there)
 #   pkg:NAME  satisfied when the Debian package NAME is installed
+#   file:PATH satisfied when PATH is an executable file
 # Why each is needed: docs/building.md.
 requirements=(
     "cmd:cc build-essential"    # C compiler, make, libc headers
@@ -54,6 +55,7 @@ requirements=(
     "cmd:node nodejs"                     # three.js client test (plain Node, no DOM)
     "cmd:npm npm"                         # installs the pinned `three`
     "cmd:blender blender"                 # Blender's BVH importer client test
+    "file:/usr/bin/python3 python3"       # the CLI tests read JSON reports with Debian's Python
 )
 
 installed_pkg() {
@@ -66,6 +68,7 @@ for req in "${requirements[@]}"; do
     case "$check" in
     cmd:*) command -v "${check#cmd:}" >/dev/null 2>&1 && continue ;;
     pkg:*) installed_pkg "${check#pkg:}" && continue ;;
+    file:*) [ -x "${check#file:}" ] && continue ;;
     esac
     case " ${missing[*]-} " in *" $pkg "*) ;; *) missing+=("$pkg") ;; esac
 done
