@@ -17,16 +17,7 @@
 #   direction RMS printed next to the joint-angle RMS; 30% of detections dropped plus a 10-frame
 #   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
 #   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
-set -u
-POISE=${POISE_BIN:?run through ctest}
-DATA=${POISE_DATA:?}
-T=${POISE_TMP:?}/fit_cli
-PY=/usr/bin/python3
-rm -rf "$T" && mkdir -p "$T"
-fails=0
-checks=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-ok() { checks=$((checks + 1)); }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_cli
 
 frames_of() { awk -F: '/^Frames/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
 frame_time_of() { awk -F: '/^Frame Time/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }

@@ -7,16 +7,7 @@
 #   non-zero (unknown option, missing file, malformed BVH, bad unit, bad range,
 #   bad map file);
 # - a failing convert never touches an existing OUT; a good one replaces it whole.
-set -u
-POISE=${POISE_BIN:?run through ctest}
-DATA=${POISE_DATA:?}
-T=${POISE_TMP:?}/info_convert
-PY=/usr/bin/python3
-rm -rf "$T" && mkdir -p "$T"
-fails=0
-checks=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-ok() { checks=$((checks + 1)); }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" info_convert
 
 expected_preset() {
     case "$1" in

@@ -8,16 +8,7 @@
 #   docs/examples/ work;
 # - every failure prints one line "poise: error: ..." and exits non-zero without
 #   writing (or touching) the output; --help teaches.
-set -u
-POISE=${POISE_BIN:?run through ctest}
-SRC=${POISE_SOURCE_DIR:?}
-T=${POISE_TMP:?}/pose
-PY=/usr/bin/python3
-rm -rf "$T" && mkdir -p "$T"
-fails=0
-checks=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-ok() { checks=$((checks + 1)); }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" pose
 
 # json FILE EXPR: evaluates a Python expression over the parsed report `r`.
 json() { "$PY" -c "import json,sys; r=json.load(open(sys.argv[1])); print($2)" "$1"; }

@@ -12,16 +12,7 @@
 #   order, unknown target joint, bad flags) -> one line "poise: error: ..." and a
 #   non-zero exit, and an existing OUT is left untouched;
 # - --batch: one bad clip is reported, the others are written, summary report.
-set -u
-POISE=${POISE_BIN:?run through ctest}
-DATA=${POISE_DATA:?}
-T=${POISE_TMP:?}/restyle
-PY=/usr/bin/python3
-rm -rf "$T" && mkdir -p "$T"
-fails=0
-checks=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-ok() { checks=$((checks + 1)); }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" restyle
 IN="$DATA/bandai-namco-motiondataset/dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_guide_normal_001.bvh"
 
 # One-line error, non-zero exit, OUT untouched.
