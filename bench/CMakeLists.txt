@@ -18,6 +18,10 @@ set_target_properties(bench_render PROPERTIES LINKER_LANGUAGE CXX)
 add_executable(bench_restyle bench_restyle.c)
 target_link_libraries(bench_restyle PRIVATE poise_fit poise_core Threads::Threads)
 set_target_properties(bench_restyle PROPERTIES LINKER_LANGUAGE CXX)
+#   build/bench/bench_synth [SCENE.json] [frames]   poise synth camera-frames/s (render + encode)
+add_executable(bench_synth bench_synth.c)
+target_link_libraries(bench_synth PRIVATE poise_synth poise_capture poise_core)
+set_target_properties(bench_synth PROPERTIES LINKER_LANGUAGE CXX)
 #   cmake --build build --target bench   every benchmark above that exists, one table
 #   (bench_all.sh: solver us, restyle/fit/track/render frames/s, nproc, load average)
 add_custom_target(bench

@@ -57,7 +57,7 @@ row "track, ROI" "$(fig $s "$(grep -m1 -i '^roi' "$tl" 2>/dev/null | sed -n 's/^
 run bench_render 40 "$cores"; s=$?
 row "render, 1280x720 2x supersampling" "$(fig $s "$(sed -n 's/.*: \([0-9.]*\) camera-frames\/s wall.*/\1/p' "$work/bench_render.log" 2>/dev/null)")" "camera-frames/s"
 
-run bench_synth; s=$?
+run bench_synth "$(dirname "$0")/../data-synthetic/scenes/studio4.json" 30 "$work/synth-out"; s=$?
 row "synth, studio4 (render + encode)" "$(fig $s "$(sed -n 's/.*: \([0-9.]*\) camera-frames\/s.*/\1/p' "$work/bench_synth.log" 2>/dev/null)")" "camera-frames/s"
 
 echo "poise benchmarks: $cores cores (nproc), load average at start $load"
