@@ -118,6 +118,9 @@ typedef struct clip_fit {
     /* Coarse pass: frames sample[k] with poses coarse[k]. */
     int nsamples, *sample;
     poise_pose *coarse;
+    /* Tracking: per-angle damping (weak_dof) and which angles it holds harder. */
+    double angle_damping[POISE_ANGLE_COUNT];
+    signed char weak[POISE_ANGLE_COUNT];
     /* Tracking chunks. */
     int nchunks;
     poise_error chunk_err[64];
@@ -313,15 +316,41 @@ static void solver_options(const clip_fit *F, int iterations, poise_ceres_option
     o->parameter_tolerance = 1e-7;
 }
 
+/* Angles the clip's markers barely observe, held to the previous frame harder
+ * than the rest: ankle inversion/eversion (Z). The foot carries two markers,
+ * ankle and toe, and the toe lies nearly on the Z axis, so only the calibrated
+ * offsets and noise steer the angle: with the default 1e-3 damping it swung
+ * between its +-35 deg limits within 1-4 frames (CMU 131_01), which the
+ * restyle reported as pops. WEAK_DAMPING is metres of marker residual per
+ * radian (0.1 rad costs as much as a 5 mm marker error): on 131_01 frames
+ * 0-299 the largest ankle Z step drops from 70 to 8 deg, the restyle's pops
+ * from 4 to 0, and the median mapped-joint error goes 1.98 -> 1.92 mm. (The
+ * wrist, neck and head twists wander too, but holding them changes the
+ * restyle's reach tests; left for now.) */
+#define WEAK_DAMPING 0.05
+static const char *const weak_dofs[] = {"ankle_l.z", "ankle_r.z"};
+
+static void set_damping(clip_fit *F) {
+    poise_ceres_options d;
+    poise_ceres_options_default(&d);
+    for (int i = 0; i < POISE_ANGLE_COUNT; i++) {
+        F->weak[i] = 0;
+        for (size_t k = 0; k < sizeof weak_dofs / sizeof weak_dofs[0]; k++)
+            if (!strcmp(poise_dof_name(6 + i), weak_dofs[k])) F->weak[i] = 1;
+        F->angle_damping[i] = F->weak[i] ? WEAK_DAMPING : d.damping;
+    }
+}
+
 /* Constant-velocity prediction of the next pose from the last two (angles and
- * root position extrapolated, root rotation by the last relative rotation). */
-static poise_pose predict(const poise_pose *prev2, const poise_pose *prev) {
+ * root position extrapolated, root rotation by the last relative rotation).
+ * Weak angles are not extrapolated: their hold is to the previous frame. */
+static poise_pose predict(const clip_fit *F, const poise_pose *prev2, const poise_pose *prev) {
     poise_pose p = *prev;
     p.root_pos = poise_v3_sub(poise_v3_scale(prev->root_pos, 2.0), prev2->root_pos);
     poise_quat d = poise_quat_mul(prev->root_rot, poise_quat_conj(prev2->root_rot));
     p.root_rot = poise_quat_normalize(poise_quat_mul(d, prev->root_rot));
     for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-        p.angle[i] = 2.0 * prev->angle[i] - prev2->angle[i];
+        if (!F->weak[i]) p.angle[i] = 2.0 * prev->angle[i] - prev2->angle[i];
     return p;
 }
 
@@ -463,7 +492,8 @@ static int track_chunk(void *ctx, int c) {
     for (int f = a; f < b; f++) {
         solver_options(F, f == a ? 100 : F->opt->max_iterations, &o);
         o.cold_start = f == a;
-        if (f >= a + 2 && F->opt->predict) pose = predict(&F->poses[f - 2], &F->poses[f - 1]);
+        if (f > a) o.angle_damping = F->angle_damping;
+        if (f >= a + 2 && F->opt->predict) pose = predict(F, &F->poses[f - 2], &F->poses[f - 1]);
         poise_ceres_summary sum;
         if (poise_ceres_fit_markers(&F->body, F->m, F->off, F->n, F->pos + (size_t)f * F->n, NULL,
                                     &o, &pose, held, &sum, &F->chunk_err[c]))
@@ -562,6 +592,7 @@ int poise_fit_clip(const poise_clip *clip, const poise_rigmap *map,
         poise_error_set(err, "fit: out of memory for %d frames", F.nframes);
         goto done;
     }
+    set_damping(&F);
     F.nchunks = opt.threads < 1 ? 1 : opt.threads > 64 ? 64 : opt.threads;
     if (F.nchunks > F.nframes) F.nchunks = F.nframes;
     if (fit_parallel_for(F.nchunks, F.nchunks, track_chunk, &F)) {

@@ -111,26 +111,29 @@ class OffsetPrior : public ceres::SizedCostFunction<3, 3> {
     double w_;
 };
 
-// damping * (angle - start) for the 42 joint angles of a 48-vector.
+// w_i * (angle_i - start_i) for the 42 joint angles of a 48-vector: one weight
+// for all (w) or one per angle (per_angle, when not NULL).
 class AngleDamping : public ceres::SizedCostFunction<POISE_ANGLE_COUNT, POISE_DOF_COUNT> {
   public:
-    AngleDamping(const double *start, double w) : w_(w) {
+    AngleDamping(const double *start, double w, const double *per_angle) {
         std::memcpy(start_, start + 6, sizeof start_);
+        for (int i = 0; i < POISE_ANGLE_COUNT; i++)
+            w_[i] = per_angle ? per_angle[i] : w;
     }
     bool Evaluate(double const *const *p, double *r, double **J) const override {
         for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-            r[i] = w_ * (p[0][6 + i] - start_[i]);
+            r[i] = w_[i] * (p[0][6 + i] - start_[i]);
         if (J && J[0]) {
             std::memset(J[0], 0, sizeof(double) * POISE_ANGLE_COUNT * POISE_DOF_COUNT);
             for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-                J[0][i * POISE_DOF_COUNT + 6 + i] = w_;
+                J[0][i * POISE_DOF_COUNT + 6 + i] = w_[i];
         }
         return true;
     }
 
   private:
     double start_[POISE_ANGLE_COUNT];
-    double w_;
+    double w_[POISE_ANGLE_COUNT];
 };
 
 bool finite3(poise_vec3 v) {
@@ -146,6 +149,7 @@ extern "C" void poise_ceres_options_default(poise_ceres_options *o) {
     o->parameter_tolerance = 1e-8;
     o->damping = 1e-3;
     o->cold_start = 0;
+    o->angle_damping = nullptr;
 }
 
 namespace {} // namespace
@@ -234,7 +238,8 @@ extern "C" int poise_ceres_fit_markers(const poise_body *body, const poise_ceres
     }
     ceres::Problem problem;
     problem.AddResidualBlock(cost, nullptr, x);
-    if (o.damping > 0) problem.AddResidualBlock(new AngleDamping(x, o.damping), nullptr, x);
+    if (o.damping > 0 || o.angle_damping)
+        problem.AddResidualBlock(new AngleDamping(x, o.damping, o.angle_damping), nullptr, x);
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;

@@ -56,6 +56,12 @@ typedef struct poise_ceres_options {
      * markers leave free (a twist about a bone whose child sits on its axis), so
      * they stay where the previous frame left them instead of wandering. */
     double damping;
+    /* NULL (default): damping on every angle. Else POISE_ANGLE_COUNT weights, one
+     * per joint angle (same unit, index = DOF - 6), used instead of damping: a
+     * stronger hold for DOFs the markers barely observe (the caller knows its
+     * marker set), so they follow the previous frame instead of wandering. The
+     * array must outlive the call. */
+    const double *angle_damping;
     /* 1: the start may be far from the answer (a first frame, a re-start after a
      * gap): Ceres' default initial trust region (1e4). 0 (default): a warm start
      * one frame away; the region starts wide open (1e8), i.e. Gauss-Newton steps

@@ -416,10 +416,10 @@ int main(void) {
         if (!c.ok) continue;
         one_layer(&e, "posture", -0.8);
         if (!restyle(&c, &e, 0, &r)) {
-            /* CMU 131_01: 4 pops (hips, pelvis) where the fit's root ankle Z
-             * swings between its +-35 deg limits within a few frames (frames
-             * 135-136, 232, 290; docs/restyle.md); allow a little margin. */
-            check_quality(more[i], &r, i == 2 ? 6 : 0);
+            /* CMU 131_01 had 4 pops while the clip fit let its weakly
+             * observed ankle Z swing between its limits; the fit now holds
+             * such angles to the previous frame (fit/fit_clip.c). */
+            check_quality(more[i], &r, 0);
             poise_restyle_result_free(&r);
         }
         if (i == 1) test_reach(&c); /* guide: the actor stands */
