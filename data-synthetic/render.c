@@ -48,10 +48,6 @@ struct poise_renderer {
     /* buffers */
     raster_target tgt;
     size_t tgt_cap;
-    double *rowbuf; /* 2 x lens grid width */
-    int rowbuf_cap;
-    float *small; /* lens: the ideal image box-filtered to output resolution */
-    size_t small_cap;
     uint16_t *idbuf;
     float *accum;
     long accum_len;
@@ -212,7 +208,6 @@ void poise_renderer_destroy(poise_renderer *r) {
     for (int i = 0; i < CAM_CACHE; i++) {
         free(r->cache[i].grid), free(r->cache[i].background), free(r->cache[i].inside);
     }
-    free(r->small);
     free(r->tgt.color);
     free(r->tgt.invz);
     free(r->idbuf);
@@ -220,7 +215,6 @@ void poise_renderer_destroy(poise_renderer *r) {
     free(r->vcam);
     free(r->vshade);
     free(r->counts);
-    free(r->rowbuf);
     free(r);
 }
 
@@ -382,20 +376,6 @@ static int prepare_camera(poise_renderer *r, const poise_camera *cam, poise_erro
         }
     }
     r->tgt.w = e->bw, r->tgt.h = e->bh, r->tgt.channels = r->opt.channels;
-    size_t nsmall =
-        (size_t)(e->bw / r->opt.supersample) * (e->bh / r->opt.supersample) * r->opt.channels;
-    if (e->gw && nsmall > r->small_cap) {
-        free(r->small);
-        r->small = malloc(sizeof(float) * nsmall);
-        r->small_cap = r->small ? nsmall : 0;
-        if (!r->small) return poise_error_set(err, "render: out of memory");
-    }
-    if (2 * e->gw > r->rowbuf_cap) {
-        free(r->rowbuf);
-        r->rowbuf = malloc(sizeof(double) * 2 * e->gw);
-        r->rowbuf_cap = r->rowbuf ? 2 * e->gw : 0;
-        if (!r->rowbuf) return poise_error_set(err, "render: out of memory");
-    }
     return 0;
 }
 
@@ -665,69 +645,49 @@ static void resolve(poise_renderer *r, const poise_camera *cam) {
             }
         return;
     }
-    /* Lens: box-filter the ideal image to output resolution (sample (X, Y) of it is the
-     * ideal pinhole pixel (X - mx0, Y - my0)), then sample it bilinearly at the ideal
-     * position of each output pixel centre, interpolated from the lens grid. */
+    /* Lens: each output pixel averages N x N samples taken at the ideal (undistorted)
+     * positions of N x N points spread evenly over it (the lens map interpolated from the
+     * grid), each interpolated bilinearly between the ideal image's samples: the same
+     * sampling as without a lens, through the lens. (Box-filtering the ideal image to
+     * output resolution first and sampling that bilinearly adds a tent blur whose width
+     * follows the sub-pixel phase of the lens map, so the blur changed across the image;
+     * the detector's corners then drifted outward towards the image edges.) */
     const cam_cache *e = r->cc;
-    const int sw = bw / N, sh = bh / N;
-    float *small = r->small;
-    if (C == 1) {
-        for (int Y = 0; Y < sh; Y++) {
-            float *out = small + (long)Y * sw;
-            for (int X = 0; X < sw; X++)
-                out[X] = 0;
-            for (int j = 0; j < N; j++) {
-                const uint8_t *c = col + (long)(Y * N + j) * bw;
-                for (int X = 0; X < sw; X++, c += N) {
-                    int sum = 0;
-                    for (int i = 0; i < N; i++)
-                        sum += c[i];
-                    out[X] += sum * inv;
-                }
-            }
-        }
-    } else {
-        for (int Y = 0; Y < sh; Y++)
-            for (int X = 0; X < sw; X++)
-                for (int k = 0; k < C; k++) {
-                    int sum = 0;
-                    for (int j = 0; j < N; j++) {
-                        const uint8_t *c = col + ((long)(Y * N + j) * bw + (long)X * N) * C + k;
-                        for (int i = 0; i < N; i++)
-                            sum += c[i * C];
-                    }
-                    small[((long)Y * sw + X) * C + k] = sum * inv;
-                }
-    }
-    double *rowx = r->rowbuf, *rowy = r->rowbuf + e->gw;
+    const float xmax = bw - 1.001f, ymax = bh - 1.001f;
     for (int v = 0; v < H; v++) {
-        double gy = (v + 0.5) / MAP_STEP;
-        int gj = (int)gy;
-        double ay = gy - gj;
-        const float *g0 = e->grid + 2 * (long)gj * e->gw, *g1 = g0 + 2 * e->gw;
-        for (int i = 0; i < e->gw; i++) {
-            rowx[i] = g0[2 * i] + (g1[2 * i] - g0[2 * i]) * ay;
-            rowy[i] = g0[2 * i + 1] + (g1[2 * i + 1] - g0[2 * i + 1]) * ay;
-        }
         float *a = acc + (long)v * W * C;
         for (int u = 0; u < W; u++) {
-            double gx = (u + 0.5) / MAP_STEP;
-            int gi = (int)gx;
-            double ax = gx - gi;
-            float fx = (float)(rowx[gi] + (rowx[gi + 1] - rowx[gi]) * ax);
-            float fy = (float)(rowy[gi] + (rowy[gi + 1] - rowy[gi]) * ax);
-            if (fx < 0) fx = 0;
-            if (fy < 0) fy = 0;
-            if (fx > sw - 1.001f) fx = sw - 1.001f;
-            if (fy > sh - 1.001f) fy = sh - 1.001f;
-            int x0 = (int)fx, y0 = (int)fy;
-            float tx = fx - x0, ty = fy - y0;
-            long i00 = (long)y0 * sw + x0;
-            for (int k = 0; k < C; k++) {
-                float p = small[i00 * C + k], q = small[(i00 + 1) * C + k];
-                float s2 = small[(i00 + sw) * C + k], t2 = small[(i00 + sw + 1) * C + k];
-                a[u * C + k] += (p + (q - p) * tx) * (1 - ty) + (s2 + (t2 - s2) * tx) * ty;
+            float sum[3] = {0, 0, 0};
+            for (int j = 0; j < N; j++) {
+                double gy = (v + (j + 0.5) / N) / MAP_STEP;
+                int gj = (int)gy;
+                double ay = gy - gj;
+                for (int i = 0; i < N; i++) {
+                    double gx = (u + (i + 0.5) / N) / MAP_STEP;
+                    int gi = (int)gx;
+                    double ax = gx - gi;
+                    const float *g0 = e->grid + 2 * ((long)gj * e->gw + gi), *g1 = g0 + 2 * e->gw;
+                    double ix = (g0[0] + (g0[2] - g0[0]) * ax) * (1 - ay) +
+                                (g1[0] + (g1[2] - g1[0]) * ax) * ay;
+                    double iy = (g0[1] + (g0[3] - g0[1]) * ax) * (1 - ay) +
+                                (g1[1] + (g1[3] - g1[1]) * ax) * ay;
+                    /* output-resolution ideal position -> sample coordinates (centres) */
+                    float fx = (float)((ix + 0.5) * N - 0.5), fy = (float)((iy + 0.5) * N - 0.5);
+                    if (fx < 0) fx = 0;
+                    if (fy < 0) fy = 0;
+                    if (fx > xmax) fx = xmax;
+                    if (fy > ymax) fy = ymax;
+                    int x0 = (int)fx, y0 = (int)fy;
+                    float tx = fx - x0, ty = fy - y0;
+                    const uint8_t *c0 = col + ((long)y0 * bw + x0) * C, *c1 = c0 + (long)bw * C;
+                    for (int k = 0; k < C; k++) {
+                        float p = c0[k], q = c0[C + k], s2 = c1[k], t2 = c1[C + k];
+                        sum[k] += (p + (q - p) * tx) * (1 - ty) + (s2 + (t2 - s2) * tx) * ty;
+                    }
+                }
             }
+            for (int k = 0; k < C; k++)
+                a[u * C + k] += sum[k] * inv;
         }
     }
 }

@@ -9,13 +9,13 @@
  * - optional unlit coloured triangles (overlays: COM dot, support polygon, grid).
  * Method: z-buffered triangles with perspective-correct attributes, rasterised at
  * N x N samples per output pixel into an ideal pinhole image (with a margin when the lens
- * distorts), box-filtered N x N; without distortion that is the output, with distortion
- * the output is the filtered ideal image sampled bilinearly at the undistorted position
- * of each output pixel centre (inverse mapping; the lens map is interpolated from a 4 px
- * grid, < 0.001 px off). Motion blur: the caller gives sub-frame states, which are
- * rendered and averaged. Sensor noise: approximately Gaussian (Irwin-Hall sum of four
- * uniforms, |n| < 3.5 sigma), from a counter-based generator: a pure function of (seed,
- * pixel, channel).
+ * distorts); without distortion each output pixel is the mean of its N x N samples, with
+ * distortion the mean of N x N bilinear samples of the ideal image at the undistorted
+ * positions of N x N points spread over the output pixel (inverse mapping; the lens map
+ * is interpolated from a 4 px grid, < 0.001 px off), so the blur is the same everywhere.
+ * Motion blur: the caller gives sub-frame states, which are rendered and averaged.
+ * Sensor noise: approximately Gaussian (Irwin-Hall sum of four uniforms, |n| < 3.5 sigma),
+ * from a counter-based generator: a pure function of (seed, pixel, channel).
  * Pixel convention of the truth (poise_tag_corners_px): the projection of the black
  * square's 3-D corners in OpenCV pixel-centre convention. The AprilTag 3.3 detector
  * reports these corners 0.5 px larger on both axes ((0,0) = top-left corner of the first
