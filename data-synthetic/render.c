@@ -48,6 +48,10 @@ struct poise_renderer {
     /* buffers */
     raster_target tgt;
     size_t tgt_cap;
+    float *lensrow; /* lens: N sub-rows x lens grid width x (x, y), one output row */
+    size_t lensrow_cap;
+    uint16_t *boxsum; /* lens, grey: N x N box sums of the ideal image at its resolution */
+    size_t boxsum_cap;
     uint16_t *idbuf;
     float *accum;
     long accum_len;
@@ -208,6 +212,8 @@ void poise_renderer_destroy(poise_renderer *r) {
     for (int i = 0; i < CAM_CACHE; i++) {
         free(r->cache[i].grid), free(r->cache[i].background), free(r->cache[i].inside);
     }
+    free(r->lensrow);
+    free(r->boxsum);
     free(r->tgt.color);
     free(r->tgt.invz);
     free(r->idbuf);
@@ -376,6 +382,20 @@ static int prepare_camera(poise_renderer *r, const poise_camera *cam, poise_erro
         }
     }
     r->tgt.w = e->bw, r->tgt.h = e->bh, r->tgt.channels = r->opt.channels;
+    size_t nrow = (size_t)2 * e->gw * r->opt.supersample;
+    if (e->gw && nrow > r->lensrow_cap) {
+        free(r->lensrow);
+        r->lensrow = malloc(sizeof(float) * nrow);
+        r->lensrow_cap = r->lensrow ? nrow : 0;
+        if (!r->lensrow) return poise_error_set(err, "render: out of memory");
+    }
+    size_t nbox = (size_t)e->bw * e->bh;
+    if (e->gw && r->opt.channels == 1 && nbox > r->boxsum_cap) {
+        free(r->boxsum);
+        r->boxsum = malloc(sizeof(uint16_t) * nbox);
+        r->boxsum_cap = r->boxsum ? nbox : 0;
+        if (!r->boxsum) return poise_error_set(err, "render: out of memory");
+    }
     return 0;
 }
 
@@ -654,25 +674,91 @@ static void resolve(poise_renderer *r, const poise_camera *cam) {
      * the detector's corners then drifted outward towards the image edges.) */
     const cam_cache *e = r->cc;
     const float xmax = bw - 1.001f, ymax = bh - 1.001f;
+    /* The lens map is bilinear in each grid cell: interpolate it vertically once per
+     * output row and sub-row (lensrow), so each sample only interpolates along x. The
+     * map is stored in sample coordinates (centres) of the ideal image. */
+    float *rows = r->lensrow;
+    const int gw = e->gw;
+    if (C == 1) {
+        /* Grey (the capture case), same result faster: averaging N x N bilinear samples
+         * one ideal sample apart equals one bilinear sample of the ideal image's N x N box
+         * sums (the lens map's scale across one pixel is ~1). boxsum(X, Y) sums the
+         * window [X, X + N) x [Y, Y + N), centred at X + (N - 1) / 2, so an output pixel
+         * whose centre maps to ideal output position (ix, iy) reads boxsum at (ix N, iy N). */
+        uint16_t *B = r->boxsum;
+        for (int y = 0; y < bh; y++) {
+            const uint8_t *c = col + (long)y * bw;
+            uint16_t *o = B + (long)y * bw;
+            for (int x = 0; x < bw; x++) {
+                int sum = 0;
+                for (int i = 0; i < N; i++)
+                    sum += c[x + i < bw ? x + i : bw - 1];
+                o[x] = (uint16_t)sum;
+            }
+        }
+        for (int y = 0; y < bh; y++) { /* in place: row y only reads rows y..y+N-1 */
+            uint16_t *o = B + (long)y * bw;
+            for (int j = 1; j < N; j++) {
+                const uint16_t *q = B + (long)(y + j < bh ? y + j : bh - 1) * bw;
+                for (int x = 0; x < bw; x++)
+                    o[x] += q[x];
+            }
+        }
+        for (int v = 0; v < H; v++) {
+            double gy = (v + 0.5) / MAP_STEP;
+            int gj = (int)gy;
+            float ay = (float)(gy - gj);
+            const float *g0 = e->grid + 2 * (long)gj * gw, *g1 = g0 + 2 * gw;
+            for (int i = 0; i < gw; i++) {
+                rows[2 * i] = (g0[2 * i] + (g1[2 * i] - g0[2 * i]) * ay) * N;
+                rows[2 * i + 1] = (g0[2 * i + 1] + (g1[2 * i + 1] - g0[2 * i + 1]) * ay) * N;
+            }
+            float *a = acc + (long)v * W;
+            for (int u = 0; u < W; u++) {
+                float gx = (u + 0.5f) / MAP_STEP;
+                int gi = (int)gx;
+                float ax = gx - gi;
+                const float *rw = rows + 2 * gi;
+                float fx = rw[0] + (rw[2] - rw[0]) * ax;
+                float fy = rw[1] + (rw[3] - rw[1]) * ax;
+                fx = fx < 0 ? 0 : fx > xmax ? xmax : fx;
+                fy = fy < 0 ? 0 : fy > ymax ? ymax : fy;
+                int x0 = (int)fx, y0 = (int)fy;
+                float tx = fx - x0, ty = fy - y0;
+                const uint16_t *c0 = B + (long)y0 * bw + x0, *c1 = c0 + bw;
+                float top = c0[0] + (c0[1] - c0[0]) * tx;
+                float bot = c1[0] + (c1[1] - c1[0]) * tx;
+                a[u] += (top + (bot - top) * ty) * inv;
+            }
+        }
+        return;
+    }
     for (int v = 0; v < H; v++) {
+        for (int j = 0; j < N; j++) {
+            double gy = (v + (j + 0.5) / N) / MAP_STEP;
+            int gj = (int)gy;
+            float ay = (float)(gy - gj);
+            const float *g0 = e->grid + 2 * (long)gj * gw, *g1 = g0 + 2 * gw;
+            float *rw = rows + 2 * (long)j * gw;
+            for (int i = 0; i < gw; i++) {
+                float ix = g0[2 * i] + (g1[2 * i] - g0[2 * i]) * ay;
+                float iy = g0[2 * i + 1] + (g1[2 * i + 1] - g0[2 * i + 1]) * ay;
+                rw[2 * i] = (ix + 0.5f) * N - 0.5f;
+                rw[2 * i + 1] = (iy + 0.5f) * N - 0.5f;
+            }
+        }
         float *a = acc + (long)v * W * C;
+
         for (int u = 0; u < W; u++) {
             float sum[3] = {0, 0, 0};
-            for (int j = 0; j < N; j++) {
-                double gy = (v + (j + 0.5) / N) / MAP_STEP;
-                int gj = (int)gy;
-                double ay = gy - gj;
-                for (int i = 0; i < N; i++) {
-                    double gx = (u + (i + 0.5) / N) / MAP_STEP;
-                    int gi = (int)gx;
-                    double ax = gx - gi;
-                    const float *g0 = e->grid + 2 * ((long)gj * e->gw + gi), *g1 = g0 + 2 * e->gw;
-                    double ix = (g0[0] + (g0[2] - g0[0]) * ax) * (1 - ay) +
-                                (g1[0] + (g1[2] - g1[0]) * ax) * ay;
-                    double iy = (g0[1] + (g0[3] - g0[1]) * ax) * (1 - ay) +
-                                (g1[1] + (g1[3] - g1[1]) * ax) * ay;
-                    /* output-resolution ideal position -> sample coordinates (centres) */
-                    float fx = (float)((ix + 0.5) * N - 0.5), fy = (float)((iy + 0.5) * N - 0.5);
+            for (int i = 0; i < N; i++) {
+                float gx = (u + (i + 0.5f) / N) / MAP_STEP;
+                int gi = (int)gx;
+                float ax = gx - gi;
+                for (int j = 0; j < N; j++) {
+                    const float *rw = rows + 2 * ((long)j * gw + gi);
+                    float fx = rw[0] + (rw[2] - rw[0]) * ax;
+                    float fy = rw[1] + (rw[3] - rw[1]) * ax;
                     if (fx < 0) fx = 0;
                     if (fy < 0) fy = 0;
                     if (fx > xmax) fx = xmax;
