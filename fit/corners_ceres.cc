@@ -327,6 +327,37 @@ class BoneCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB> 
     poise_quat q0_;
 };
 
+// weight * (length - start) per calibrated bone: holds each length near its start
+// body where the corners see it weakly (weights chosen at the call sites).
+class LengthPrior : public ceres::SizedCostFunction<kNB, kNB> {
+  public:
+    LengthPrior(const double start[kNB], double weight) : weight_(weight) {
+        std::memcpy(start_, start, sizeof start_);
+    }
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        for (int i = 0; i < kNB; i++)
+            r[i] = weight_ * (p[0][i] - start_[i]);
+        if (J && J[0])
+            for (int i = 0; i < kNB * kNB; i++)
+                J[0][i] = i % (kNB + 1) == 0 ? weight_ : 0.0;
+        return true;
+    }
+
+  private:
+    double start_[kNB];
+    double weight_;
+};
+
+// Adds the length prior (weight in pixels per metre) and bounds each length to
+// [0.5, 1.5] x its start.
+void add_length_prior(ceres::Problem *problem, double len[kNB], double weight) {
+    problem->AddResidualBlock(new LengthPrior(len, weight), nullptr, len);
+    for (int i = 0; i < kNB; i++) {
+        problem->SetParameterLowerBound(len, i, 0.5 * len[i] + 1e-4);
+        problem->SetParameterUpperBound(len, i, 1.5 * len[i] + 1e-3);
+    }
+}
+
 } // namespace
 
 extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera *cameras,
@@ -365,24 +396,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     // free (no tag rides on the neck segment, so thorax vs neck length is seen
     // only as a sum); 1000 px per metre, i.e. 1 cm costs a 10 px corner miss,
     // negligible wherever the data do see the length.
-    struct LengthPrior : public ceres::SizedCostFunction<kNB, kNB> {
-        double start[kNB];
-        bool Evaluate(double const *const *p, double *r, double **J) const override {
-            for (int i = 0; i < kNB; i++)
-                r[i] = 1000.0 * (p[0][i] - start[i]);
-            if (J && J[0])
-                for (int i = 0; i < kNB * kNB; i++)
-                    J[0][i] = i % (kNB + 1) == 0 ? 1000.0 : 0.0;
-            return true;
-        }
-    };
-    auto *prior = new LengthPrior;
-    std::memcpy(prior->start, len, sizeof len);
-    problem.AddResidualBlock(prior, nullptr, len);
-    for (int i = 0; i < kNB; i++) {
-        problem.SetParameterLowerBound(len, i, 0.5 * len[i] + 1e-4);
-        problem.SetParameterUpperBound(len, i, 1.5 * len[i] + 1e-3);
-    }
+    add_length_prior(&problem, len, 1000.0);
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -577,24 +591,7 @@ extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camer
     // old weight, 30x the placements' prior) pinned every length at the start
     // body; studio4 MPJPE 9.9 -> 8.9 mm over the whole motion (3 frames/s),
     // 14.0 -> 13.7 mm on its first 24 frames; 33 px/m let one frame diverge.
-    struct LengthPrior : public ceres::SizedCostFunction<kNB, kNB> {
-        double start[kNB];
-        bool Evaluate(double const *const *p, double *r, double **J) const override {
-            for (int i = 0; i < kNB; i++)
-                r[i] = 100.0 * (p[0][i] - start[i]);
-            if (J && J[0])
-                for (int i = 0; i < kNB * kNB; i++)
-                    J[0][i] = i % (kNB + 1) == 0 ? 100.0 : 0.0;
-            return true;
-        }
-    };
-    auto *lp = new LengthPrior;
-    std::memcpy(lp->start, len, sizeof len);
-    problem.AddResidualBlock(lp, nullptr, len);
-    for (int i = 0; i < kNB; i++) {
-        problem.SetParameterLowerBound(len, i, 0.5 * len[i] + 1e-4);
-        problem.SetParameterUpperBound(len, i, 1.5 * len[i] + 1e-3);
-    }
+    add_length_prior(&problem, len, 100.0);
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
