@@ -39,3 +39,19 @@ const char *check_path(const char *dir, const char *rel) {
     snprintf(b, sizeof buf[0], "%s/%s", dir, rel);
     return b;
 }
+
+int check_read_tag_reference(const char *path, check_ref_tag *refs, int max) {
+    FILE *fp = fopen(path, "r");
+    if (!fp) return -1;
+    int n = 0;
+    char line[512];
+    while (n < max && fgets(line, sizeof line, fp)) {
+        check_ref_tag *r = &refs[n];
+        if (sscanf(line, "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &r->id, &r->c[0][0],
+                   &r->c[0][1], &r->c[1][0], &r->c[1][1], &r->c[2][0], &r->c[2][1], &r->c[3][0],
+                   &r->c[3][1]) == 9)
+            n++;
+    }
+    fclose(fp);
+    return n;
+}

@@ -49,4 +49,15 @@ const char *check_env(const char *name);
 /* Path join into a static rotating buffer: check_path(dir, "a/b.bvh"). */
 const char *check_path(const char *dir, const char *rel);
 
+/* Reference AprilTag detections (the .txt files of apriltag/test/data in
+ * ../shared/data): one line per tag, "id, (x y), (x y), (x y), (x y)", corners in the
+ * detector's order with (0,0) the top-left corner of the first pixel. */
+#define CHECK_MAX_REF 64
+typedef struct check_ref_tag {
+    int id;
+    double c[4][2];
+} check_ref_tag;
+/* Reads up to max lines of such a file; returns the count, or -1 if it cannot open. */
+int check_read_tag_reference(const char *path, check_ref_tag *refs, int max);
+
 #endif

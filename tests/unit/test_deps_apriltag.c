@@ -25,30 +25,6 @@
 #include "check.h"
 #include "poise/image.h"
 
-#define MAX_REF 64
-
-typedef struct ref_tag {
-    int id;
-    double c[4][2];
-} ref_tag;
-
-/* Reads "id, (x y), (x y), (x y), (x y)" lines; returns the count or -1. */
-static int read_reference(const char *path, ref_tag *refs, int max) {
-    FILE *fp = fopen(path, "r");
-    if (!fp) return -1;
-    int n = 0;
-    char line[512];
-    while (n < max && fgets(line, sizeof line, fp)) {
-        ref_tag *r = &refs[n];
-        int got = sscanf(line, "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &r->id,
-                         &r->c[0][0], &r->c[0][1], &r->c[1][0], &r->c[1][1], &r->c[2][0],
-                         &r->c[2][1], &r->c[3][0], &r->c[3][1]);
-        if (got == 9) n++;
-    }
-    fclose(fp);
-    return n;
-}
-
 static void centre(const double c[4][2], double out[2]) {
     out[0] = 0.25 * (c[0][0] + c[1][0] + c[2][0] + c[3][0]);
     out[1] = 0.25 * (c[0][1] + c[1][1] + c[2][1] + c[3][1]);
@@ -129,8 +105,8 @@ static void check_synthetic_convention(const char *data, apriltag_family_t *fami
 static void check_reference_photo(const char *data, apriltag_family_t *family) {
     const char *jpg = check_path(data, "apriltag/test/data/33369213973_9d9bb4cc96_c.jpg");
     const char *txt = check_path(data, "apriltag/test/data/33369213973_9d9bb4cc96_c.txt");
-    ref_tag refs[MAX_REF];
-    int nref = read_reference(txt, refs, MAX_REF);
+    check_ref_tag refs[CHECK_MAX_REF];
+    int nref = check_read_tag_reference(txt, refs, CHECK_MAX_REF);
     CHECK(nref == 12, "reference %s: expected 12 detections, read %d", txt, nref);
     if (nref <= 0) return;
 
@@ -151,7 +127,7 @@ static void check_reference_photo(const char *data, apriltag_family_t *family) {
      * detector's output order is not part of its contract). */
     double sum_dx = 0, sum_dy = 0, worst = 0;
     int nmatched = 0, nexact = 0;
-    int hits[MAX_REF] = {0};
+    int hits[CHECK_MAX_REF] = {0};
     for (int i = 0; i < ndet; i++) {
         apriltag_detection_t *det;
         zarray_get(dets, i, &det);

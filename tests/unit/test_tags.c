@@ -19,29 +19,6 @@
 #include "check.h"
 #include "poise/tags.h"
 
-#define MAX_REF 64
-
-typedef struct ref_tag {
-    int id;
-    double c[4][2];
-} ref_tag;
-
-static int read_reference(const char *path, ref_tag *refs, int max) {
-    FILE *fp = fopen(path, "r");
-    if (!fp) return -1;
-    int n = 0;
-    char line[512];
-    while (n < max && fgets(line, sizeof line, fp)) {
-        ref_tag *r = &refs[n];
-        if (sscanf(line, "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &r->id, &r->c[0][0],
-                   &r->c[0][1], &r->c[1][0], &r->c[1][1], &r->c[2][0], &r->c[2][1], &r->c[3][0],
-                   &r->c[3][1]) == 9)
-            n++;
-    }
-    fclose(fp);
-    return n;
-}
-
 static void ref_centre(const double c[4][2], double out[2]) {
     out[0] = 0.25 * (c[0][0] + c[1][0] + c[2][0] + c[3][0]);
     out[1] = 0.25 * (c[0][1] + c[1][1] + c[2][1] + c[3][1]);
@@ -51,8 +28,8 @@ static void check_reference_photo(const char *data, const char *stem, int expect
     char jpg[512], txt[512];
     snprintf(jpg, sizeof jpg, "%s/apriltag/test/data/%s.jpg", data, stem);
     snprintf(txt, sizeof txt, "%s/apriltag/test/data/%s.txt", data, stem);
-    ref_tag refs[MAX_REF];
-    int nref = read_reference(txt, refs, MAX_REF);
+    check_ref_tag refs[CHECK_MAX_REF];
+    int nref = check_read_tag_reference(txt, refs, CHECK_MAX_REF);
     CHECK(nref == expect, "%s: %d reference detections, expected %d", txt, nref, expect);
     if (nref <= 0) return;
 
