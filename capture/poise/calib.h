@@ -126,6 +126,27 @@ int poise_calib_rig(const poise_calib_input *inputs, int ncams,
                     const poise_camera *fixed_intrinsics, const poise_calib_options *opts,
                     poise_rig *rig, poise_calib_report *report, poise_error *err);
 
+/* ---- Comparing a calibration with a known camera (calib_compare.c) ---- */
+
+/* How far an estimated camera is from a reference one (e.g. synthetic truth). */
+typedef struct poise_calib_comparison {
+    double fx_rel, fy_rel; /* est / ref - 1 (0.003 = 0.3 %) */
+    double principal_px;   /* distance between the principal points, px */
+    /* Intrinsic model difference over the image: a 9 x 9 grid of pixels reaching the
+     * image corners, each pixel's ray under the reference rotated by the best-fit small
+     * rotation between the two camera frames (a principal-point shift and a camera
+     * rotation are interchangeable; mrcal compares models the same way), then
+     * projected with the estimate; worst and RMS distance to the pixel, px. */
+    double model_worst_px, model_rms_px;
+    double centre_m;     /* distance between the camera centres (world frame), metres */
+    double rotation_deg; /* angle between the camera orientations, degrees */
+} poise_calib_comparison;
+
+/* Fills *out. Fails (err) when the image sizes differ or a grid pixel cannot be
+ * undistorted or projected by one of the models. */
+int poise_calib_compare(const poise_camera *ref, const poise_camera *est,
+                        poise_calib_comparison *out, poise_error *err);
+
 /* ---- OpenCV bridge (calib_cv.cpp) ---- */
 
 /* cv::calibrateCamera on views (all used): fills cam's fx, fy, cx, cy, dist (size

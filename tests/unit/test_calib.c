@@ -155,10 +155,6 @@ static void board_pose_world(int f, int floor_frame, const poise_camera *cams, c
     *t = poise_v3_sub(centre, poise_mat3_apply(*R, mid));
 }
 
-static double rot_angle_deg(const poise_camera *a, const poise_camera *b) {
-    return poise_quat_angle_between(poise_mat3_to_quat(a->R), poise_mat3_to_quat(b->R)) / POISE_DEG;
-}
-
 static void exact_rig(void) {
     const int ncam = 3, nframes = 150, floor_frame = 45;
     poise_board b;
@@ -251,58 +247,18 @@ static void exact_rig(void) {
         CHECK(flagged, "the corrupted view (camera 1, frame %d) is flagged", bad_frame);
         for (int c = 0; c < ncam; c++) {
             const poise_camera *e = &rig.cameras[c], *g = &truth[c];
-            /* The true model against the estimate over a 9x9 grid of the image: the ray
-             * of each pixel under the truth, rotated by the small best-fit rotation
-             * between the two camera frames (a principal-point shift and a camera
-             * rotation are interchangeable; mrcal compares models the same way), then
-             * projected with the estimate. */
-            poise_vec3 rg[81], re[81];
-            for (int k = 0; k < 81; k++) {
-                poise_vec2 pix = {(k % 9) * 1279.0 / 8, (k / 9) * 719.0 / 8}, xg, xe;
-                poise_camera_undistort(g, poise_camera_pixel_to_distorted(g, pix), &xg);
-                poise_camera_undistort(e, poise_camera_pixel_to_distorted(e, pix), &xe);
-                rg[k] = poise_v3_normalize(poise_v3(xg.x, xg.y, 1));
-                re[k] = poise_v3_normalize(poise_v3(xe.x, xe.y, 1));
-            }
-            /* min over w of sum |rg + w x rg - re|^2: (sum [rg]x^T [rg]x) w = sum rg x (re - rg) */
-            double A[9] = {0}, bb[3] = {0};
-            for (int k = 0; k < 81; k++) {
-                poise_vec3 r = rg[k], d = poise_v3_sub(re[k], rg[k]), c = poise_v3_cross(r, d);
-                double rr = poise_v3_dot(r, r), v[3] = {r.x, r.y, r.z};
-                for (int i = 0; i < 3; i++)
-                    for (int j = 0; j < 3; j++)
-                        A[i * 3 + j] += (i == j ? rr : 0) - v[i] * v[j];
-                bb[0] += c.x, bb[1] += c.y, bb[2] += c.z;
-            }
-            double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
-                         A[2] * (A[3] * A[7] - A[4] * A[6]);
-            double w[3];
-            for (int i = 0; i < 3; i++) { /* Cramer's rule */
-                double M[9];
-                memcpy(M, A, sizeof M);
-                for (int r = 0; r < 3; r++)
-                    M[r * 3 + i] = bb[r];
-                w[i] = (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) +
-                        M[2] * (M[3] * M[7] - M[4] * M[6])) /
-                       det;
-            }
-            double worst_px = 0;
-            for (int k = 0; k < 81; k++) {
-                poise_vec3 q =
-                    poise_v3_add(rg[k], poise_v3_cross(poise_v3(w[0], w[1], w[2]), rg[k]));
-                double px[2];
-                poise_camera_project_cam(e, q, px, NULL);
-                worst_px = fmax(worst_px,
-                                hypot(px[0] - (k % 9) * 1279.0 / 8, px[1] - (k / 9) * 719.0 / 8));
-            }
-            poise_vec3 ce = poise_camera_centre(e), cg = poise_camera_centre(g);
-            double ang = rot_angle_deg(e, g);
+            /* The true model against the estimate over a 9x9 grid of the image, after the
+             * best-fit rotation between the two camera frames (poise_calib_compare). */
+            poise_calib_comparison cmp;
+            CHECK(poise_calib_compare(g, e, &cmp, &err) == 0, "compare: %s", err.message);
+            double worst_px = cmp.model_worst_px;
+            double ang = cmp.rotation_deg;
             check_note(
                 "%s: fx %.2f (true %.2f, %+.3f%%), cy %.2f (true %.2f), intrinsic model vs "
                 "truth over the image %.3f px, centre error %.2f mm, rotation error %.4f deg, "
                 "rms %.3f px, %d views used, %d flagged, coverage %.0f%%",
                 e->name, e->fx, g->fx, 100 * (e->fx / g->fx - 1), e->cy, g->cy, worst_px,
-                1e3 * poise_v3_dist(ce, cg), ang, rep.cameras[c].rms_px, rep.cameras[c].views_used,
+                1e3 * cmp.centre_m, ang, rep.cameras[c].rms_px, rep.cameras[c].views_used,
                 rep.cameras[c].views_bad, 100 * rep.cameras[c].coverage);
             CHECK_NEAR(e->fx / g->fx, 1.0, 0.003, "fx relative");
             CHECK_NEAR(e->fy / g->fy, 1.0, 0.003, "fy relative");
@@ -314,7 +270,7 @@ static void exact_rig(void) {
              * view of the floor board and no view's pose is shared: 0.23-0.30 px,
              * 0.8-2.0 mm, 0.03-0.06 deg, guarded at that level. */
             CHECK_NEAR(worst_px, 0.0, sync ? 0.2 : 0.4, "true model over the image (px)");
-            CHECK_NEAR(poise_v3_dist(ce, cg), 0.0, sync ? 0.002 : 0.003, "camera centre (m)");
+            CHECK_NEAR(cmp.centre_m, 0.0, sync ? 0.002 : 0.003, "camera centre (m)");
             CHECK_NEAR(ang, 0.0, 0.1, "camera rotation (deg)");
         }
         poise_rig_free(&rig);
