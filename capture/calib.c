@@ -49,8 +49,17 @@ static void warn(poise_calib_report *r, const char *fmt, ...) {
     va_end(ap);
 }
 
+static int near_border(const double (*corners)[2], int width, int height, double border) {
+    for (int k = 0; k < 4; k++)
+        if (!(corners[k][0] >= border && corners[k][0] <= width - 1 - border &&
+              corners[k][1] >= border && corners[k][1] <= height - 1 - border))
+            return 1;
+    return 0;
+}
+
 int poise_calib_view_from_tracks(const poise_board *board, const poise_track_row *rows,
-                                 size_t nrows, int frame, poise_calib_view *v, poise_error *err) {
+                                 size_t nrows, int frame, int width, int height, double border_px,
+                                 poise_calib_view *v, poise_error *err) {
     memset(v, 0, sizeof *v);
     v->frame = frame;
     if (!nrows) return 0;
@@ -63,6 +72,7 @@ int poise_calib_view_from_tracks(const poise_board *board, const poise_track_row
     for (size_t i = 0; i < nrows; i++) {
         poise_vec3 c[4];
         if (poise_board_tag_corners(board, rows[i].tag_id, c)) continue; /* not a board tag */
+        if (width > 0 && near_border(rows[i].corners, width, height, border_px)) continue;
         for (int k = 0; k < 4; k++) {
             v->object[v->npoints] = c[k];
             v->pixels[v->npoints][0] = rows[i].corners[k][0];

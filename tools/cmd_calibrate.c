@@ -47,9 +47,13 @@ static const char calibrate_help[] =
     "  --threads N             detection threads (default 2)\n"
     "  --decimate D            detector decimation (default 1: full resolution, the\n"
     "                          most accurate corners; 2 is ~2x faster)\n"
-    "  --refine-edges 0|1      detector edge refinement (default 0)\n"
+    "  --refine-edges 0|1      detector edge refinement (default 1)\n"
     "  --report FILE           JSON report: per camera intrinsics, rms_px, per view\n"
     "                          RMS, flagged views and why, warnings\n"
+    "  --truth RIG.json        the true cameras (synthetic data, rig order): print and\n"
+    "                          report each camera's focal and principal-point error,\n"
+    "                          the true model's reprojection over the image, centre\n"
+    "                          and rotation error\n"
     "  -h, --help              this text\n"
     "\n"
     "Prints per camera: rms_px (reprojection RMS of its good views with the final\n"
@@ -81,7 +85,7 @@ static int push_view(cam_views *cv, poise_calib_view *v) {
 
 /* Views of one camera from track rows (sorted by frame, camera). */
 static int views_from_tracks(const poise_board *b, const poise_tracks *t, int cam, int frame_off,
-                             cam_views *out, poise_error *err) {
+                             int width, int height, cam_views *out, poise_error *err) {
     size_t i = 0;
     while (i < t->count) {
         size_t j = i;
@@ -96,7 +100,7 @@ static int views_from_tracks(const poise_board *b, const poise_tracks *t, int ca
         if (z > a) {
             poise_calib_view v;
             if (poise_calib_view_from_tracks(b, &t->rows[a], z - a, t->rows[i].frame + frame_off,
-                                             &v, err))
+                                             width, height, POISE_CALIB_BORDER_PX, &v, err))
                 return -1;
             if (v.npoints > 0 && push_view(out, &v)) return poise_error_set(err, "out of memory");
             if (v.npoints == 0) poise_calib_view_free(&v);
@@ -130,7 +134,21 @@ static int chessboard_video(const poise_board *b, const char *path, int every, c
     return rc;
 }
 
-static json_t *report_json(const poise_calib_report *rep, const poise_rig *rig, const char *out) {
+static json_t *comparison_json(const poise_calib_comparison *c) {
+    json_t *o = json_object();
+    json_object_set_new(o, "fx_rel", json_real(c->fx_rel));
+    json_object_set_new(o, "fy_rel", json_real(c->fy_rel));
+    json_object_set_new(o, "principal_px", json_real(c->principal_px));
+    json_object_set_new(o, "model_worst_px", json_real(c->model_worst_px));
+    json_object_set_new(o, "model_rms_px", json_real(c->model_rms_px));
+    json_object_set_new(o, "centre_m", json_real(c->centre_m));
+    json_object_set_new(o, "rotation_deg", json_real(c->rotation_deg));
+    return o;
+}
+
+/* truth: NULL, or one comparison per camera (the "truth" object of each camera). */
+static json_t *report_json(const poise_calib_report *rep, const poise_rig *rig,
+                           const poise_calib_comparison *truth, const char *out) {
     json_t *root = json_object(), *cams = json_array(), *warns = json_array();
     json_object_set_new(root, "command", json_string("calibrate"));
     json_object_set_new(root, "output", json_string(out));
@@ -167,6 +185,7 @@ static json_t *report_json(const poise_calib_report *rep, const poise_rig *rig, 
             json_array_append_new(bad, b);
         }
         json_object_set_new(o, "bad_views", bad);
+        if (truth) json_object_set_new(o, "truth", comparison_json(&truth[c]));
         json_array_append_new(cams, o);
     }
     for (int i = 0; i < rep->nwarnings; i++)
@@ -178,9 +197,9 @@ static json_t *report_json(const poise_calib_report *rep, const poise_rig *rig, 
 
 int cmd_calibrate(int argc, char **argv) {
     const char *out = NULL, *board_path = NULL, *floor_board_path = NULL, *names = NULL,
-               *intr_path = NULL, *report = NULL;
+               *intr_path = NULL, *report = NULL, *truth_path = NULL;
     long ccols = 0, crows = 0, every = 1, max_views = 50, threads = 2, floor_frame = -1,
-         decimate = 1, refine_edges = 0;
+         decimate = 1, refine_edges = 1;
     double square = 0, floor_height = 0;
     int images = 0, sync = 0, fix_k3 = 0, in_floor = 0, rc = 0;
     const char **inputs = calloc((size_t)argc, sizeof *inputs),
@@ -237,6 +256,8 @@ int cmd_calibrate(int argc, char **argv) {
             rc = cli_parse_int(a, argv[++i], 0, 1, &refine_edges);
         } else if (!strcmp(a, "--report") && has) {
             report = argv[++i];
+        } else if (!strcmp(a, "--truth") && has) {
+            truth_path = argv[++i];
         } else if (a[0] == '-' && a[1]) {
             rc = cli_fail("calibrate: unknown or incomplete option '%s' (poise calibrate --help)",
                           a);
@@ -250,7 +271,8 @@ int cmd_calibrate(int argc, char **argv) {
     poise_board board, floor_board;
     cam_views *views = NULL;
     poise_calib_input *cin = NULL;
-    poise_rig rig = {0}, intr = {0};
+    poise_rig rig = {0}, intr = {0}, truth = {0};
+    poise_calib_comparison *cmp = NULL;
     poise_calib_report rep = {0};
     char(*cam_names)[POISE_CAMERA_NAME_MAX] = NULL;
     int ncams = images ? 1 : ninputs;
@@ -316,6 +338,17 @@ int cmd_calibrate(int argc, char **argv) {
             goto done;
         }
     }
+    if (truth_path) {
+        if (poise_rig_load(truth_path, &truth, &err)) {
+            rc = cli_fail_err(&err);
+            goto done;
+        }
+        if (truth.ncameras != ncams) {
+            rc = cli_fail("calibrate: --truth %s has %d cameras but %d inputs were given",
+                          truth_path, truth.ncameras, ncams);
+            goto done;
+        }
+    }
     cam_names = calloc((size_t)ncams, sizeof *cam_names);
     views = calloc((size_t)ncams, sizeof *views);
     cin = calloc((size_t)ncams, sizeof *cin);
@@ -348,9 +381,10 @@ int cmd_calibrate(int argc, char **argv) {
     to.threads = (int)threads;
     to.frame_step = (int)every;
     to.tag.family = board.family;
-    /* Full resolution and no edge refinement: the detector's most accurate corners
-     * (AprilTag's own reference settings; refine-edges biases hard edges by up to
-     * ~0.2 px). On studio4 this halves the focal-length error of decimate 2. */
+    /* Full resolution with edge refinement. On studio4's synthetic sweeps (150 views
+     * per camera) refine-edges 0 left focal lengths up to +0.055 % off and the true
+     * model 0.26-0.96 px from the truth over the image; refine-edges 1 gave
+     * -0.02..+0.01 % and 0.02-0.17 px (decimate 2 doubled the focal error). */
     to.tag.decimate = (double)decimate;
     to.tag.refine_edges = (int)refine_edges;
     for (int c = 0; c < ncams; c++) {
@@ -413,7 +447,7 @@ int cmd_calibrate(int argc, char **argv) {
                 cin[c].height = poise_video_reader_height(r);
                 poise_video_reader_close(r);
             }
-            rc = views_from_tracks(&board, &t, 0, 0, &views[c], &err);
+            rc = views_from_tracks(&board, &t, 0, 0, cin[c].width, cin[c].height, &views[c], &err);
             poise_tracks_free(&t);
             if (rc) {
                 rc = cli_fail_err(&err);
@@ -432,7 +466,8 @@ int cmd_calibrate(int argc, char **argv) {
                 goto done;
             }
             int before = views[c].n;
-            rc = views_from_tracks(&floor_board, &t, 0, FLOOR_FRAME, &views[c], &err);
+            rc = views_from_tracks(&floor_board, &t, 0, FLOOR_FRAME, cin[c].width, cin[c].height,
+                                   &views[c], &err);
             poise_tracks_free(&t);
             if (rc) {
                 rc = cli_fail_err(&err);
@@ -481,10 +516,28 @@ int cmd_calibrate(int argc, char **argv) {
     }
     for (int i = 0; i < rep.nwarnings; i++)
         cli_warn("calibrate: %s", rep.warnings[i]);
+    if (truth_path) {
+        cmp = calloc((size_t)ncams, sizeof *cmp);
+        if (!cmp) {
+            rc = cli_fail("calibrate: out of memory");
+            goto done;
+        }
+        for (int c = 0; c < ncams; c++) {
+            const poise_calib_comparison *k = &cmp[c];
+            if (poise_calib_compare(&truth.cameras[c], &rig.cameras[c], &cmp[c], &err)) {
+                rc = cli_fail_err(&err);
+                goto done;
+            }
+            printf("%s vs truth: fx %+.3f%% fy %+.3f%%, principal point %.2f px, true model "
+                   "over the image %.3f px (rms %.3f), centre %.2f mm, rotation %.3f deg\n",
+                   rep.cameras[c].name, 100 * k->fx_rel, 100 * k->fy_rel, k->principal_px,
+                   k->model_worst_px, k->model_rms_px, 1e3 * k->centre_m, k->rotation_deg);
+        }
+    }
     printf("%s: %d camera%s, rms_px %.3f%s\n", out, ncams, ncams == 1 ? "" : "s", rep.rms_px,
            co.floor_frame >= 0 ? ", world frame from the floor board" : "");
     if (report) {
-        json_t *j = report_json(&rep, &rig, out);
+        json_t *j = report_json(&rep, &rig, cmp, out);
         char *text = json_dumps(j, JSON_INDENT(2) | JSON_REAL_PRECISION(10));
         json_decref(j);
         if (!text || poise_atomic_write(report, text, strlen(text), &err))
@@ -501,6 +554,8 @@ done:
     free(views), free(cin), free(cam_names), free(inputs), free(floors);
     poise_rig_free(&rig);
     poise_rig_free(&intr);
+    poise_rig_free(&truth);
+    free(cmp);
     poise_calib_report_free(&rep);
     return rc;
 }

@@ -46,9 +46,15 @@ typedef struct poise_calib_view {
 void poise_calib_view_free(poise_calib_view *v);
 
 /* Fills a view from the track rows of (camera, frame) whose tag ids lie on the
- * grid board: 4 points per tag. Returns 0 (npoints may be 0), -1 out of memory. */
+ * grid board: 4 points per tag. Tags with a corner less than border_px from the
+ * edge of a width x height image (or outside it) are left out: the detector found
+ * them from edges the image cuts off (on studio4's sweeps such corners were 1-7 px
+ * off, and those within 3 px of the edge 0.33 px RMS against 0.17 px inside).
+ * width <= 0 keeps every tag. Returns 0 (npoints may be 0), -1 out of memory. */
+#define POISE_CALIB_BORDER_PX 4.0 /* the border poise calibrate passes */
 int poise_calib_view_from_tracks(const poise_board *board, const poise_track_row *rows,
-                                 size_t nrows, int frame, poise_calib_view *v, poise_error *err);
+                                 size_t nrows, int frame, int width, int height, double border_px,
+                                 poise_calib_view *v, poise_error *err);
 
 /* Chessboard corners in a grey image (cv::findChessboardCorners with the fast
  * check, then cornerSubPix 11x11): fills v (rows*cols points, row-major) and
