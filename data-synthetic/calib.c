@@ -64,19 +64,53 @@ static poise_xform camera_to_world(const poise_camera *cam) {
     return poise_xform_inverse(w2c);
 }
 
-/* Board pose (board -> world) for frame i of n of camera cam's sweep. */
+/* The sweep's design: SWEEP_POSITIONS board centres on a 5 x 3 grid of the image
+ * (the board reaching the image corners and edges), each at SWEEP_TILTS orientations
+ * (facing the camera; 45 deg up, down, left, right) and SWEEP_DISTANCES distances:
+ * SWEEP_POSES poses in all. Every image region sees opposite tilts alike, so a
+ * detector bias that depends on the tilt's sign cancels instead of turning into a
+ * focal-length or distortion error (a Lissajous sweep, where position and tilt move
+ * together, left studio4's focal lengths 0.03-0.05 % off with 150 views). */
+#define SWEEP_COLS 5
+#define SWEEP_ROWS 3
+#define SWEEP_POSITIONS (SWEEP_COLS * SWEEP_ROWS)
+#define SWEEP_TILTS 5
+#define SWEEP_DISTANCES 2
+#define SWEEP_POSES (SWEEP_POSITIONS * SWEEP_TILTS * SWEEP_DISTANCES)
+#define SWEEP_TILT_DEG 45.0
+
+/* Board pose (board -> world) for frame i of n of camera cam's sweep: pose k of the
+ * design (all of them when n >= SWEEP_POSES, evenly thinned otherwise), positions
+ * visited row by row in a snake (the board moves across the view at one tilt and
+ * distance, then the next). Repeats (n > SWEEP_POSES) shift the grid by a third of a
+ * cell and turn the board in its plane. */
 static poise_xform sweep_pose(const poise_camera *cam, const poise_board *b, int i, int n) {
     double W, H;
     board_extent(b, &W, &H);
-    double t = (double)i / n;
+    int k = n >= SWEEP_POSES ? i % SWEEP_POSES : (int)((long)i * SWEEP_POSES / n);
+    int pass = n >= SWEEP_POSES ? i / SWEEP_POSES : 0;
+    int p = k % SWEEP_POSITIONS, tilt = (k / SWEEP_POSITIONS) % SWEEP_TILTS;
+    int far = (k / (SWEEP_POSITIONS * SWEEP_TILTS)) % SWEEP_DISTANCES;
+    int row = p / SWEEP_COLS, col = p % SWEEP_COLS;
+    if (row % 2) col = SWEEP_COLS - 1 - col;
+    double shift = (pass % 3) / 3.0 - 1.0 / 3.0; /* -1/3, 0, +1/3 of a cell */
+    /* board centre in half-image units: edges of the board reach the image's edges */
+    double u = 0.62 * ((col + (pass ? shift : 0)) / (SWEEP_COLS - 1) * 2 - 1);
+    double v = 0.58 * ((row + (pass ? shift : 0)) / (SWEEP_ROWS - 1) * 2 - 1);
+    /* distance: the board spans 40 % of the image width at z0 */
     double z0 = cam->fx * W / (0.4 * cam->width);
-    double z = z0 * (1.0 + 0.35 * sin(6 * POISE_PI * t + 0.3));
-    double u = 0.62 * sin(2 * POISE_PI * t), v = 0.58 * sin(4 * POISE_PI * t + 0.5);
-    double alpha = 45 * POISE_DEG * sin(6 * POISE_PI * t + 1.0);
-    double beta = 45 * POISE_DEG * sin(4 * POISE_PI * t);
+    double z = z0 * (far ? 1.15 : 0.75);
+    static const double tilts[SWEEP_TILTS][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    double alpha = SWEEP_TILT_DEG * POISE_DEG * tilts[tilt][0];
+    double beta = SWEEP_TILT_DEG * POISE_DEG * tilts[tilt][1];
+    /* a little in-plane turn, varying with the position (edges not all aligned with
+     * the pixel grid), more on repeats */
+    double gamma = POISE_DEG * (8.0 * ((p * 7 + tilt) % 5 - 2) + 25.0 * pass);
     poise_vec3 centre = {u * z * 0.5 * cam->width / cam->fx, v * z * 0.5 * cam->height / cam->fy,
                          z};
-    poise_quat q = poise_quat_mul(poise_quat_about(0, alpha), poise_quat_about(1, beta));
+    poise_quat q =
+        poise_quat_mul(poise_quat_mul(poise_quat_about(0, alpha), poise_quat_about(1, beta)),
+                       poise_quat_about(2, gamma));
     poise_vec3 cb = {0.5 * W, 0.5 * H, 0};
     poise_xform b2c = {q, poise_v3_sub(centre, poise_quat_rotate(q, cb))};
     return poise_xform_mul(camera_to_world(cam), b2c);

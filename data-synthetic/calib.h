@@ -3,9 +3,12 @@
  * Into <dir>/calib/:
  *   board.json              the intrinsics board (capture/poise/board.h format)
  *   <camera>.avi            per camera: the board moved through the whole view
- *                           (scene calibration.frames frames, tilts up to 45 deg,
- *                           distance 0.65-1.35 x the distance where it spans 40% of
- *                           the image width), board only, floor in the background
+ *                           (scene calibration.frames frames of a 150-pose design:
+ *                           a 5 x 3 grid of positions reaching the image corners and
+ *                           edges, each facing the camera and tilted 45 deg up, down,
+ *                           left and right, at 0.75 and 1.15 x the distance where
+ *                           the board spans 40% of the image width; calib.c), board
+ *                           only, floor in the background
  *   intrinsics_corners.csv  truth corners of those videos (track format + visible;
  *                           frame = index in the camera's video)
  *   floor_board.json        the floor board

@@ -1,6 +1,8 @@
 #!/bin/bash
-# poise calibrate from the command line: a synthetic camera (mono scene: board
-# sweep + floor still) recovered against its true rig; OpenCV's real chessboard
+# poise calibrate from the command line: a synthetic camera (mono scene: 150-view
+# board sweep + floor still, rendered and detected through MJPG) recovered against
+# its true rig (issue 5: focal 0.3 %, principal point 2 px, the true model within
+# 0.2 px over the image, centre 2 mm, rotation 0.1 deg); OpenCV's real chessboard
 # photos; the report; and bad inputs (no board, floor stills != cameras,
 # unreadable image, bad board file, no detections) with one clear error line and
 # an existing rig file left untouched.
@@ -22,10 +24,11 @@ cams=$($PY -c "import json; print(' '.join(c['name'] for c in json.load(open('$T
 vids=""; floors=""
 for c in $cams; do vids="$vids $C/$c.avi"; floors="$floors $C/floor_$c.png"; done
 "$P" calibrate --board "$C/board.json" $vids --floor $floors --floor-board "$C/floor_board.json" \
-  --floor-height 0.005 --names "$(echo $cams | tr ' ' ,)" -o "$T/rig.json" --report "$T/report.json" >"$T/out.txt" 2>"$T/err.txt"; rc=$?
+  --floor-height 0.005 --names "$(echo $cams | tr ' ' ,)" -o "$T/rig.json" --report "$T/report.json" --truth "$T/mono/rig.json" >"$T/out.txt" 2>"$T/err.txt"; rc=$?
 cat "$T/out.txt" "$T/err.txt"
 check "calibrate exits 0" "[ $rc -eq 0 ]"
 check "prints rms_px per camera" "grep -q 'rms_px' '$T/out.txt'"
+check "prints the comparison with --truth" "grep -q 'vs truth: fx' '$T/out.txt'"
 $PY - "$T/rig.json" "$T/mono/rig.json" "$T/report.json" >"$T/cmp.txt" <<'PYEOF'
 import json, sys, math
 est = json.load(open(sys.argv[1]))['cameras']; tru = json.load(open(sys.argv[2]))['cameras']
@@ -39,15 +42,22 @@ for e, t, r in zip(est, tru, rep['cameras']):
     ang = math.degrees(math.acos(max(-1, min(1, (tr - 1) / 2))))
     dc = 1e3 * math.dist(ce, ct); dfx = 100 * (e['fx'] / t['fx'] - 1)
     dpp = math.hypot(e['cx'] - t['cx'], e['cy'] - t['cy'])
-    print("%s: fx %+.3f%%, principal point %.2f px, centre %.2f mm, rotation %.3f deg, rms_px %.3f"
-          % (e['name'], dfx, dpp, dc, ang, r['rms_px']))
-    # issue 5: focal 0.3 %, principal point 2 px, extrinsics 2 mm and 0.1 deg
-    # (measured: +0.04 %, 0.3 px, 0.6 mm, 0.03 deg with the bundle and the 5 mm floor board)
-    ok &= abs(dfx) < 0.3 and dpp < 2 and dc < 2 and ang < 0.1 and r['rms_px'] < 0.5
+    tm = r['truth']['model_worst_px']
+    print("%s: fx %+.3f%%, principal point %.2f px, true model over the image %.3f px, centre %.2f mm, "
+          "rotation %.3f deg, rms_px %.3f" % (e['name'], dfx, dpp, tm, dc, ang, r['rms_px']))
+    # issue 5: focal 0.3 %, principal point 2 px, true model 0.2 px, extrinsics 2 mm and 0.1 deg
+    # (measured, 150-view sweep, refine-edges 1: -0.004 %, 0.06 px, 0.087 px, 0.7 mm, 0.009 deg)
+    ok &= abs(dfx) < 0.3 and dpp < 2 and tm < 0.2 and dc < 2 and ang < 0.1 and r['rms_px'] < 0.5
+    # the report's comparison (poise_calib_compare) agrees with the one computed here
+    tr = r['truth']
+    agree = (abs(100 * tr['fx_rel'] - dfx) < 1e-6 and abs(tr['principal_px'] - dpp) < 1e-6 and
+             abs(1e3 * tr['centre_m'] - dc) < 1e-3 and abs(tr['rotation_deg'] - ang) < 1e-3)
+    if not agree: print("report's truth comparison disagrees:", tr)
+    ok &= agree
 sys.exit(0 if ok else 1)
 PYEOF
 rc=$?; cat "$T/cmp.txt"
-check "synthetic camera recovered (focal 0.3%, pp 2 px, 2 mm, 0.1 deg)" "[ $rc -eq 0 ]"
+check "synthetic camera recovered (focal 0.3%, pp 2 px, model 0.2 px, 2 mm, 0.1 deg)" "[ $rc -eq 0 ]"
 
 # OpenCV's real chessboard photos: converges, RMS reported
 "$P" calibrate --chessboard 9x6 --square 0.025 --images "$POISE_DATA"/opencv-chessboard/data/left0*.jpg \
@@ -71,4 +81,6 @@ printf '{"type": "apriltag_grid",\n "rows": 4 "cols": 6}\n' >"$T/badboard.json"
 expect_fail "bad board file" "badboard.json:2:" "$P" calibrate --board "$T/badboard.json" $vids -o "$T/rig.json"
 "$P" board --chessboard 4x3 --square 0.02 --dpi 60 -o "$T/blank.png" >/dev/null
 expect_fail "no detections" "usable views" "$P" calibrate --board "$C/board.json" --images "$T/blank.png" -o "$T/rig.json"
+$PY -c "import json; r = json.load(open('$T/mono/rig.json')); r['cameras'] *= 2; r['cameras'][1] = dict(r['cameras'][1], name='back'); json.dump(r, open('$T/two.json', 'w'))"
+expect_fail "--truth with another camera count" "--truth" "$P" calibrate --board "$C/board.json" $vids -o "$T/rig.json" --truth "$T/two.json"
 exit $fail
