@@ -20,6 +20,7 @@ void poise_fit_clip_options_default(poise_fit_clip_options *o) {
     o->max_iterations = 20;
     o->function_tolerance = 1e-6;
     o->predict = 1;
+    o->calibration_gauss_newton = 0;
 }
 
 void poise_fit_clip_result_free(poise_fit_clip_result *r) {
@@ -309,6 +310,9 @@ static void swing_init(const clip_fit *F, const poise_vec3 *y, poise_pose *pose)
     }
 }
 
+/* Relative cost change at which a coarse-pass frame stops (after frame 0). */
+#define COARSE_TOLERANCE 1e-3
+
 static void solver_options(const clip_fit *F, int iterations, poise_ceres_options *o) {
     poise_ceres_options_default(o);
     o->max_iterations = iterations;
@@ -367,34 +371,62 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
     swing_init(F, F->pos, &pose);
     poise_ceres_options o;
     signed char held[POISE_DOF_COUNT] = {0};
-    for (int k = 0; k < F->nsamples; k++) {
+    poise_ceres_marker_solver *S;
+    if (poise_ceres_marker_solver_new(&F->body, F->m, F->n, &S, err)) return -1;
+    int rc = 0;
+    for (int k = 0; k < F->nsamples && !rc; k++) {
         int f = k * stride;
         F->sample[k] = f;
         solver_options(F, k == 0 ? 200 : 50, &o);
         o.cold_start = k == 0 || stride > 4; /* far apart samples are not warm starts */
-        if (poise_ceres_fit_markers(&F->body, F->m, F->off, F->n, F->pos + (size_t)f * F->n, NULL,
-                                    &o, &pose, held, NULL, err))
-            return poise_error_prefix(err, "frame %d", f);
+        /* Coarse poses only seed the calibration and the chunks, which solve
+         * them again: a loose tolerance halves the pass. */
+        if (k > 0) o.function_tolerance = COARSE_TOLERANCE;
+        rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o, &pose,
+                                             held, NULL, err);
+        if (rc) poise_error_prefix(err, "frame %d", f);
         F->coarse[k] = pose;
     }
-    return 0;
+    poise_ceres_marker_solver_free(S);
+    return rc;
 }
 
-/* Subject calibration by alternation on k frames spread over the coarse pass:
- * (a) every frame's pose solved with the current offsets (Ceres, in parallel);
- * (b) every marker offset in closed form given the poses: minimising
- *     sum_f |X_f (local + off) - y_f|^2 + prior^2 |off|^2 gives
- *     off = sum_f (R_f^T (y_f - o_f) - local) / (k + prior^2).
- * Stops when no offset moves by more than 0.1 mm, or after 12 rounds. Each
- * round costs k warm-started pose solves, far less than one step of the joint
- * problem (k * 48 + 3 * markers unknowns), and both reach the same optimum. */
+/* Subject calibration on k frames spread over the coarse pass, rounds of
+ * (a) every frame's pose solved with the current offsets (Ceres, in parallel,
+ *     each round warm-started from the last);
+ * (b) an offset step given those poses: by default every marker offset in
+ *     closed form with the poses held (closed_form_offsets); with
+ *     opt->calibration_gauss_newton the Gauss-Newton step of the joint problem
+ *     with the poses eliminated (poise_ceres_marker_offset_step), which lets
+ *     the poses follow the offsets.
+ * The cost of a round is the sum of its pose solves' costs plus the prior. A
+ * round worse than the last accepted one (a Gauss-Newton step that overshot
+ * along a direction the data barely see) is undone (offsets, poses, active
+ * sets) and replaced by the closed form, which cannot increase it; the
+ * Gauss-Newton step is damped (Levenberg-Marquardt) from then on, less after
+ * each success. Stops when a round gains less than CALIB_TOLERANCE of the
+ * cost, or after CALIB_MAX_ROUNDS (with the best state). The closed form alone
+ * creeps along the pose/offset valley (still 0.2 mm per round after 12 rounds
+ * on Bandai), but what it still gains there is below the noise of the
+ * tracking: stopping at 1% per round gives the same median errors on the 22
+ * clips of tests/unit/test_fit_clip.c in 2-8 rounds instead of 12. Fewer than
+ * CALIB_MIN_SCHUR_FRAMES frames leave the joint problem underdetermined (the
+ * offsets would absorb the poses' errors): closed form only. */
+#define CALIB_MAX_ROUNDS 8
+#define CALIB_TOLERANCE 1e-2
+#define CALIB_DAMPING 1e-3 /* the pose solves' default angle damping */
+#define CALIB_MIN_SCHUR_FRAMES 8
 typedef struct calib_ctx {
     clip_fit *F;
     int k;
     int *frame;
     poise_pose *poses;
     int *iters;
-    signed char *held; /* k x 48 limit active sets */
+    signed char *held;                  /* k x 48 limit active sets */
+    poise_ceres_marker_solver **solver; /* one per frame, reused over rounds */
+    poise_vec3 *targets;                /* k x n */
+    double *cost;                       /* k: each pose solve's final cost */
+    int round;
     poise_error err[64];
 } calib_ctx;
 
@@ -403,13 +435,35 @@ static int calib_solve_frame(void *vctx, int i) {
     clip_fit *F = C->F;
     poise_ceres_options o;
     solver_options(F, 50, &o);
-    o.cold_start = 1;
-    poise_ceres_summary sum;
-    int rc = poise_ceres_fit_markers(&F->body, F->m, F->off, F->n,
-                                     F->pos + (size_t)C->frame[i] * F->n, NULL, &o, &C->poses[i],
-                                     C->held + (size_t)i * POISE_DOF_COUNT, &sum, &C->err[i % 64]);
+    o.cold_start = C->round == 0; /* later rounds start from the last round's pose */
+    poise_ceres_summary sum = {0};
+    poise_error *err = &C->err[i % 64];
+    if (!C->solver[i] && poise_ceres_marker_solver_new(&F->body, F->m, F->n, &C->solver[i], err))
+        return -1;
+    int rc = poise_ceres_marker_solver_solve(
+        C->solver[i], F->off, F->pos + (size_t)C->frame[i] * F->n, NULL, &o, &C->poses[i],
+        C->held + (size_t)i * POISE_DOF_COUNT, &sum, err);
     C->iters[i] += sum.iterations;
+    C->cost[i] = sum.final_cost;
     return rc;
+}
+
+/* Offsets in closed form given the poses (poses held): minimising
+ * sum_f |X_f (local + off) - y_f|^2 + prior^2 |off|^2 gives
+ * off = sum_f (R_f^T (y_f - o_f) - local) / (k + prior^2). */
+static void closed_form_offsets(clip_fit *F, const calib_ctx *C, double lambda2) {
+    for (int m = 0; m < F->n; m++) {
+        poise_vec3 acc = poise_v3(0, 0, 0);
+        for (int i = 0; i < C->k; i++) {
+            poise_fk fk;
+            poise_fk_compute(&F->body, &C->poses[i], &fk);
+            const poise_xform *X = &fk.joint[F->m[m].joint];
+            poise_vec3 y = C->targets[(size_t)i * F->n + m];
+            poise_vec3 local = poise_quat_rotate(poise_quat_conj(X->rot), poise_v3_sub(y, X->pos));
+            acc = poise_v3_add(acc, poise_v3_sub(local, F->m[m].local));
+        }
+        F->off[m] = poise_v3_scale(acc, 1.0 / (C->k + lambda2));
+    }
 }
 
 static int calibrate(clip_fit *F, poise_fit_clip_result *res, poise_error *err) {
@@ -423,18 +477,37 @@ static int calibrate(clip_fit *F, poise_fit_clip_result *res, poise_error *err) 
     C.poses = malloc(sizeof *C.poses * (size_t)k);
     C.iters = calloc((size_t)k, sizeof *C.iters);
     C.held = calloc((size_t)k * POISE_DOF_COUNT, 1);
-    if (!C.frame || !C.poses || !C.iters || !C.held) {
-        free(C.frame), free(C.poses), free(C.iters), free(C.held);
+    C.solver = calloc((size_t)k, sizeof *C.solver);
+    C.targets = malloc(sizeof *C.targets * (size_t)k * (size_t)F->n);
+    C.cost = calloc((size_t)k, sizeof *C.cost);
+    if (!C.frame || !C.poses || !C.iters || !C.held || !C.solver || !C.targets || !C.cost) {
+        free(C.frame), free(C.poses), free(C.iters), free(C.held), free(C.solver), free(C.targets);
+        free(C.cost);
         return poise_error_set(err, "fit: out of memory");
     }
     for (int i = 0; i < k; i++) {
         int s = k == 1 ? 0 : (int)((double)i * (F->nsamples - 1) / (k - 1) + 0.5);
         C.frame[i] = F->sample[s];
         C.poses[i] = F->coarse[s];
+        memcpy(C.targets + (size_t)i * F->n, F->pos + (size_t)C.frame[i] * F->n,
+               sizeof *C.targets * (size_t)F->n);
     }
     double lambda2 = F->opt->offset_prior * F->opt->offset_prior;
     int rounds = 0, rc = 0;
-    for (; rounds < 12; rounds++) {
+    double best = INFINITY;
+    /* The last accepted state: offsets, and the poses and active sets solved
+     * for them. */
+    poise_vec3 base[POISE_RIGMAP_TARGET_COUNT];
+    poise_pose *base_poses = malloc(sizeof *base_poses * (size_t)k);
+    signed char *base_held = malloc((size_t)k * POISE_DOF_COUNT);
+    if (!base_poses || !base_held) rc = poise_error_set(err, "fit: out of memory");
+    memcpy(base, F->off, sizeof base);
+    int use_schur = F->opt->calibration_gauss_newton && k >= CALIB_MIN_SCHUR_FRAMES;
+    double lm = 0;
+    const int maxr = CALIB_MAX_ROUNDS;
+    const double tol = CALIB_TOLERANCE;
+    while (!rc && rounds < maxr) {
+        C.round = rounds++;
         if (fit_parallel_for(k, F->opt->threads, calib_solve_frame, &C)) {
             for (int i = 0; i < 64; i++)
                 if (C.err[i].message[0]) {
@@ -444,32 +517,48 @@ static int calibrate(clip_fit *F, poise_fit_clip_result *res, poise_error *err) 
             rc = -1;
             break;
         }
-        double moved = 0;
-        for (int m = 0; m < F->n; m++) {
-            poise_vec3 acc = poise_v3(0, 0, 0);
-            for (int i = 0; i < k; i++) {
-                poise_fk fk;
-                poise_fk_compute(&F->body, &C.poses[i], &fk);
-                const poise_xform *X = &fk.joint[F->m[m].joint];
-                poise_vec3 y = F->pos[(size_t)C.frame[i] * F->n + m];
-                poise_vec3 local =
-                    poise_quat_rotate(poise_quat_conj(X->rot), poise_v3_sub(y, X->pos));
-                acc = poise_v3_add(acc, poise_v3_sub(local, F->m[m].local));
-            }
-            poise_vec3 off = poise_v3_scale(acc, 1.0 / (k + lambda2));
-            double d = poise_v3_dist(off, F->off[m]);
-            if (d > moved) moved = d;
-            F->off[m] = off;
+        double total = 0;
+        for (int i = 0; i < k; i++)
+            total += C.cost[i];
+        for (int m = 0; m < F->n; m++)
+            total += 0.5 * lambda2 * poise_v3_dot(F->off[m], F->off[m]);
+        int schur = use_schur;
+        if (total > best) {
+            /* The Gauss-Newton step overshot (along a direction the data barely
+             * see): back to the last accepted state, and this round the
+             * offsets-only closed form, which cannot increase the cost. */
+            memcpy(F->off, base, sizeof base);
+            memcpy(C.poses, base_poses, sizeof *base_poses * (size_t)k);
+            memcpy(C.held, base_held, (size_t)k * POISE_DOF_COUNT);
+            schur = 0;
+            lm = lm > 0 ? 10 * lm : 0.1;
+        } else {
+            int converged = best - total < tol * total;
+            best = total;
+            memcpy(base, F->off, sizeof base);
+            memcpy(base_poses, C.poses, sizeof *base_poses * (size_t)k);
+            memcpy(base_held, C.held, (size_t)k * POISE_DOF_COUNT);
+            lm *= 0.3;
+            if (converged || rounds >= maxr) break;
         }
-        if (moved < 1e-4) {
-            rounds++;
-            break;
-        }
+        if (!schur)
+            closed_form_offsets(F, &C, lambda2);
+        else if (poise_ceres_marker_offset_step(&F->body, F->m, F->n, k, C.poses, C.targets, C.held,
+                                                CALIB_DAMPING, F->opt->offset_prior, lm, F->off,
+                                                NULL, err))
+            rc = -1;
     }
+    if (!rc && rounds >= maxr) {
+        memcpy(F->off, base, sizeof base);
+    }
+    free(base_poses), free(base_held);
     long it = 0;
     for (int i = 0; i < k; i++)
         it += C.iters[i];
-    free(C.frame), free(C.poses), free(C.iters), free(C.held);
+    for (int i = 0; i < k; i++)
+        poise_ceres_marker_solver_free(C.solver[i]);
+    free(C.frame), free(C.poses), free(C.iters), free(C.held), free(C.solver), free(C.targets);
+    free(C.cost);
     if (rc) return -1;
     res->calibration_frames = k;
     res->calibration_rounds = rounds;
@@ -489,19 +578,23 @@ static int track_chunk(void *ctx, int c) {
     poise_pose pose = F->coarse[k];
     poise_ceres_options o;
     signed char held[POISE_DOF_COUNT] = {0};
-    for (int f = a; f < b; f++) {
+    poise_ceres_marker_solver *S;
+    if (poise_ceres_marker_solver_new(&F->body, F->m, F->n, &S, &F->chunk_err[c])) return -1;
+    int rc = 0;
+    for (int f = a; f < b && !rc; f++) {
         solver_options(F, f == a ? 100 : F->opt->max_iterations, &o);
         o.cold_start = f == a;
         if (f > a) o.angle_damping = F->angle_damping;
         if (f >= a + 2 && F->opt->predict) pose = predict(F, &F->poses[f - 2], &F->poses[f - 1]);
-        poise_ceres_summary sum;
-        if (poise_ceres_fit_markers(&F->body, F->m, F->off, F->n, F->pos + (size_t)f * F->n, NULL,
-                                    &o, &pose, held, &sum, &F->chunk_err[c]))
-            return poise_error_prefix(&F->chunk_err[c], "frame %d", f);
+        poise_ceres_summary sum = {0};
+        rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o, &pose,
+                                             held, &sum, &F->chunk_err[c]);
+        if (rc) poise_error_prefix(&F->chunk_err[c], "frame %d", f);
         F->poses[f] = pose;
         F->iters[f] = sum.iterations;
     }
-    return 0;
+    poise_ceres_marker_solver_free(S);
+    return rc;
 }
 
 static int measure(clip_fit *F, poise_fit_clip_result *res, poise_error *err) {

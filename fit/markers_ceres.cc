@@ -1,8 +1,13 @@
 // Marker fits on the canonical body (fit/poise/fit_ceres.h): per-frame pose
-// solves and the joint subject calibration of poses and marker offsets. Analytic
-// Jacobians from poise_fk_jacobian; see the header for the parametrisation.
+// solves, one reusable Ceres problem per solver. Analytic Jacobians (the
+// columns of poise_fk_jacobian, each angle's axis computed once per
+// evaluation); see the header for the parametrisation.
+#include <cstdint>
 #include <cstring>
+#include <new>
 #include <vector>
+
+#include <Eigen/Dense>
 
 #include "ceres_internal.hh"
 
@@ -10,131 +15,6 @@ namespace {
 
 using poise_ceres::left_jacobian;
 using poise_ceres::params_to_pose;
-using poise_ceres::root_columns_to_r;
-
-// Residuals of one frame: 3 per active marker, sqrt(w) (X(pose)(local + off) -
-// target). Parameter blocks: the 48-vector, then (optionally) one 3-vector offset
-// per marker whose offset is free (offset_block[i] >= 1 gives its block index).
-class FrameMarkerCost : public ceres::CostFunction {
-  public:
-    FrameMarkerCost(const poise_body *body, const poise_ceres_marker *m, int n,
-                    const poise_vec3 *targets, const double *w, const poise_vec3 *fixed_offsets,
-                    const std::vector<int> &offset_block, poise_quat q0)
-        : body_(body), m_(m), targets_(targets), fixed_(fixed_offsets), q0_(q0),
-          block_(offset_block) {
-        for (int i = 0; i < n; i++) {
-            double wi = w ? w[i] : 1.0;
-            if (wi > 0) active_.push_back(i), sw_.push_back(std::sqrt(wi));
-        }
-        set_num_residuals(3 * static_cast<int>(active_.size()));
-        mutable_parameter_block_sizes()->push_back(POISE_DOF_COUNT);
-        int nblocks = 0;
-        for (int b : block_)
-            nblocks = std::max(nblocks, b);
-        for (int b = 0; b < nblocks; b++)
-            mutable_parameter_block_sizes()->push_back(3);
-    }
-    int active() const { return static_cast<int>(active_.size()); }
-
-    bool Evaluate(double const *const *params, double *res, double **jac) const override {
-        const double *x = params[0];
-        poise_pose pose;
-        params_to_pose(x, q0_, &pose);
-        poise_fk fk;
-        poise_fk_compute(body_, &pose, &fk);
-        double Jl[9];
-        if (jac && jac[0]) left_jacobian(x + 3, Jl);
-        double J[3 * POISE_DOF_COUNT];
-        const int nres = num_residuals();
-        for (size_t a = 0; a < active_.size(); a++) {
-            int i = active_[a];
-            int b = block_.empty() ? 0 : block_[i];
-            poise_vec3 off = b > 0 ? poise_vec3{params[b][0], params[b][1], params[b][2]}
-                                   : (fixed_ ? fixed_[i] : poise_vec3{0, 0, 0});
-            const poise_xform &X = fk.joint[m_[i].joint];
-            poise_vec3 p = poise_xform_apply(X, poise_v3_add(m_[i].local, off));
-            double s = sw_[a];
-            res[3 * a + 0] = s * (p.x - targets_[i].x);
-            res[3 * a + 1] = s * (p.y - targets_[i].y);
-            res[3 * a + 2] = s * (p.z - targets_[i].z);
-            if (!jac) continue;
-            if (jac[0]) {
-                poise_fk_jacobian(body_, &pose, &fk, m_[i].joint, p, J);
-                root_columns_to_r(Jl, J);
-                for (int r = 0; r < 3; r++) {
-                    double *row = jac[0] + (3 * a + r) * POISE_DOF_COUNT;
-                    const double *src = J + r * POISE_DOF_COUNT;
-                    for (int d = 0; d < POISE_DOF_COUNT; d++)
-                        row[d] = s * src[d];
-                }
-            }
-            // Offset blocks: d p / d off = R_joint for this marker's own block, 0
-            // for the others.
-            const int nblocks = static_cast<int>(parameter_block_sizes().size()) - 1;
-            poise_mat3 R = poise_quat_to_mat3(X.rot);
-            for (int bb = 1; bb <= nblocks; bb++) {
-                if (!jac[bb]) continue;
-                for (int r = 0; r < 3; r++)
-                    for (int c = 0; c < 3; c++)
-                        jac[bb][(3 * a + r) * 3 + c] = bb == b ? s * R.m[3 * r + c] : 0.0;
-            }
-        }
-        (void)nres;
-        return true;
-    }
-
-  private:
-    const poise_body *body_;
-    const poise_ceres_marker *m_;
-    const poise_vec3 *targets_;
-    const poise_vec3 *fixed_;
-    poise_quat q0_;
-    std::vector<int> block_;
-    std::vector<int> active_;
-    std::vector<double> sw_;
-};
-
-// prior * offset (3 residuals, 1 block of 3).
-class OffsetPrior : public ceres::SizedCostFunction<3, 3> {
-  public:
-    explicit OffsetPrior(double w) : w_(w) {}
-    bool Evaluate(double const *const *p, double *r, double **J) const override {
-        for (int k = 0; k < 3; k++)
-            r[k] = w_ * p[0][k];
-        if (J && J[0])
-            for (int k = 0; k < 9; k++)
-                J[0][k] = k % 4 == 0 ? w_ : 0.0;
-        return true;
-    }
-
-  private:
-    double w_;
-};
-
-// w_i * (angle_i - start_i) for the 42 joint angles of a 48-vector: one weight
-// for all (w) or one per angle (per_angle, when not NULL).
-class AngleDamping : public ceres::SizedCostFunction<POISE_ANGLE_COUNT, POISE_DOF_COUNT> {
-  public:
-    AngleDamping(const double *start, double w, const double *per_angle) {
-        std::memcpy(start_, start + 6, sizeof start_);
-        for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-            w_[i] = per_angle ? per_angle[i] : w;
-    }
-    bool Evaluate(double const *const *p, double *r, double **J) const override {
-        for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-            r[i] = w_[i] * (p[0][6 + i] - start_[i]);
-        if (J && J[0]) {
-            std::memset(J[0], 0, sizeof(double) * POISE_ANGLE_COUNT * POISE_DOF_COUNT);
-            for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-                J[0][i * POISE_DOF_COUNT + 6 + i] = w_[i];
-        }
-        return true;
-    }
-
-  private:
-    double start_[POISE_ANGLE_COUNT];
-    double w_[POISE_ANGLE_COUNT];
-};
 
 bool finite3(poise_vec3 v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
@@ -151,8 +31,6 @@ extern "C" void poise_ceres_options_default(poise_ceres_options *o) {
     o->cold_start = 0;
     o->angle_damping = nullptr;
 }
-
-namespace {} // namespace
 
 // Joint limits, enforced as an active set on top of Ceres rather than with
 // Ceres' bounds: with any bound set, Ceres' trust-region minimizer runs a
@@ -216,42 +94,438 @@ void poise_ceres_solve_pose_with_limits(const ceres::Solver::Options &so, ceres:
     }
 }
 
+// ---- the reusable marker solver ----
+//
+// Parameter blocks: the root (tx, ty, tz, rx, ry, rz; r a rotation vector on the
+// left of q0) as one block of 6, then one block of 1 per joint angle. One block
+// per angle lets the limits' active set hold an angle with
+// SetParameterBlockConstant: Ceres then asks for no Jacobian of it and drops it
+// from the linear system. (A SubsetManifold on one 48-block did the same but
+// cost a dense 48 x 48 plus-Jacobian product per residual block and
+// evaluation, ~40% of the tracking time on CMU 131_01, whose ankles sit at
+// their limits.) The damping prior is one 1 x 1 residual block per angle, not
+// a dense 42 x 48 block.
+
+namespace {
+
+constexpr int kAngles = POISE_ANGLE_COUNT;
+constexpr int kBlocks = 1 + kAngles;
+
+// State the cost functions read, owned by the solver and updated between solves
+// (Ceres holds only the cost functions, which point here).
+struct MarkerFrame {
+    const poise_body *body = nullptr;
+    std::vector<poise_ceres_marker> m;
+    std::vector<poise_vec3> off;     // per marker, in the carrying joint's frame
+    std::vector<poise_vec3> target;  // per marker, world
+    std::vector<double> sw;          // sqrt(weight) per marker; 0 leaves it out
+    std::vector<uint64_t> ancestors; // per marker: bit i = angle i moves it
+    std::vector<poise_vec3> p;       // scratch of MarkerCost: marker world positions
+    poise_quat q0{1, 0, 0, 0};
+};
+
+// 3 residuals per marker, sqrt(w) (X(pose)(local + off) - target), over all
+// kBlocks blocks. One forward kinematics per evaluation; each angle's world axis
+// and origin computed once and shared by every marker it moves.
+class MarkerCost : public ceres::CostFunction {
+  public:
+    explicit MarkerCost(MarkerFrame *F) : F_(F) {
+        set_num_residuals(3 * static_cast<int>(F->m.size()));
+        mutable_parameter_block_sizes()->push_back(6);
+        for (int i = 0; i < kAngles; i++)
+            mutable_parameter_block_sizes()->push_back(1);
+    }
+
+    bool Evaluate(double const *const *params, double *res, double **jac) const override {
+        const MarkerFrame &F = *F_;
+        poise_pose pose;
+        double x[POISE_DOF_COUNT];
+        for (int k = 0; k < 6; k++)
+            x[k] = params[0][k];
+        for (int i = 0; i < kAngles; i++)
+            x[6 + i] = params[1 + i][0];
+        params_to_pose(x, F.q0, &pose);
+        poise_fk fk;
+        poise_fk_compute(F.body, &pose, &fk);
+        const int n = static_cast<int>(F.m.size());
+        std::vector<poise_vec3> &p = F_->p; // scratch: one solver is used by one thread
+        for (int a = 0; a < n; a++) {
+            const poise_xform &X = fk.joint[F.m[a].joint];
+            p[a] = poise_xform_apply(X, poise_v3_add(F.m[a].local, F.off[a]));
+            double s = F.sw[a];
+            res[3 * a + 0] = s * (p[a].x - F.target[a].x);
+            res[3 * a + 1] = s * (p[a].y - F.target[a].y);
+            res[3 * a + 2] = s * (p[a].z - F.target[a].z);
+        }
+        if (!jac) return true;
+        if (jac[0]) {
+            double Jl[9];
+            left_jacobian(x + 3, Jl);
+            for (int a = 0; a < n; a++) {
+                double s = F.sw[a];
+                // d p / d (world rotation w) = -[p - root]x; times Jl for r.
+                poise_vec3 d = poise_v3_sub(p[a], pose.root_pos);
+                const double K[9] = {0, d.z, -d.y, -d.z, 0, d.x, d.y, -d.x, 0};
+                for (int r = 0; r < 3; r++) {
+                    double *row = jac[0] + (3 * a + r) * 6;
+                    row[0] = r == 0 ? s : 0.0, row[1] = r == 1 ? s : 0.0, row[2] = r == 2 ? s : 0.0;
+                    for (int c = 0; c < 3; c++)
+                        row[3 + c] = s * (K[3 * r] * Jl[c] + K[3 * r + 1] * Jl[3 + c] +
+                                          K[3 * r + 2] * Jl[6 + c]);
+                }
+            }
+        }
+        // World axis and origin of each angle: R = Rz Rx Ry, so Z is the parent's
+        // axis, X is turned by Rz, Y by Rz Rx (as poise_fk_jacobian).
+        for (int j = 1; j < POISE_JOINT_COUNT; j++) {
+            const int first = poise_joint_first_dof(j), count = poise_joint_dof_count(j);
+            bool wanted = false;
+            for (int d = first; d < first + count; d++)
+                wanted = wanted || jac[1 + d - 6];
+            if (!wanted) continue;
+            poise_quat acc = fk.joint[poise_joint_parent(j)].rot;
+            const poise_vec3 origin = fk.joint[j].pos;
+            static const int order[3] = {2, 0, 1};
+            for (int k = 0; k < 3; k++) {
+                int axis = order[k], d = poise_joint_dof(j, axis);
+                if (d < 0) continue;
+                const int i = d - 6;
+                if (jac[1 + i]) {
+                    poise_vec3 e = {axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0,
+                                    axis == 2 ? 1.0 : 0.0};
+                    poise_vec3 w = poise_quat_rotate(acc, e);
+                    double *col = jac[1 + i];
+                    const uint64_t bit = uint64_t{1} << i;
+                    for (int a = 0; a < n; a++) {
+                        if (!(F.ancestors[a] & bit)) {
+                            col[3 * a] = col[3 * a + 1] = col[3 * a + 2] = 0.0;
+                            continue;
+                        }
+                        poise_vec3 c = poise_v3_cross(w, poise_v3_sub(p[a], origin));
+                        double s = F.sw[a];
+                        col[3 * a] = s * c.x, col[3 * a + 1] = s * c.y, col[3 * a + 2] = s * c.z;
+                    }
+                }
+                acc = poise_quat_mul(acc, poise_quat_about(axis, pose.angle[i]));
+            }
+        }
+        return true;
+    }
+
+  private:
+    MarkerFrame *F_;
+};
+
+// w * (angle - start) for one angle; w and start set before each solve.
+class AngleHold : public ceres::SizedCostFunction<1, 1> {
+  public:
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        r[0] = w * (p[0][0] - start);
+        if (J && J[0]) J[0][0] = w;
+        return true;
+    }
+    double w = 0, start = 0;
+};
+
+} // namespace
+
+struct poise_ceres_marker_solver {
+    MarkerFrame F;
+    double root[6] = {0, 0, 0, 0, 0, 0};
+    double angle[kAngles] = {};
+    bool constant[kAngles] = {};
+    double radius = 0;
+    std::vector<double *> blocks;
+    MarkerCost *cost = nullptr;    // owned by problem
+    AngleHold *hold[kAngles] = {}; // owned by problem
+    ceres::Problem problem;
+
+    static ceres::Problem::Options problem_options() {
+        ceres::Problem::Options o;
+        o.enable_fast_removal = false; // nothing is ever removed
+        return o;
+    }
+    poise_ceres_marker_solver() : problem(problem_options()) {}
+
+    void set_held(int i, bool held) {
+        if (held == constant[i]) return;
+        if (held)
+            problem.SetParameterBlockConstant(&angle[i]);
+        else
+            problem.SetParameterBlockVariable(&angle[i]);
+        constant[i] = held;
+    }
+
+    // Gradient of the cost (0.5 |r|^2) with respect to the angles in `which`.
+    void angle_gradient(const std::vector<int> &which, double *g) {
+        std::vector<double> r(static_cast<size_t>(cost->num_residuals()));
+        std::vector<double> cols(which.size() * r.size());
+        double *jac[kBlocks] = {};
+        for (size_t k = 0; k < which.size(); k++)
+            jac[1 + which[k]] = cols.data() + k * r.size();
+        cost->Evaluate(blocks.data(), r.data(), jac);
+        for (size_t k = 0; k < which.size(); k++) {
+            const int i = which[k];
+            double acc = 0;
+            for (size_t row = 0; row < r.size(); row++)
+                acc += r[row] * jac[1 + i][row];
+            acc += hold[i]->w * hold[i]->w * (angle[i] - hold[i]->start);
+            g[i] = acc;
+        }
+    }
+
+    // The active-set loop of poise_ceres_solve_pose_with_limits on this
+    // problem, holding angles by making their blocks constant.
+    void solve_with_limits(const ceres::Solver::Options &so, signed char *held,
+                           ceres::Solver::Summary *s, int *iterations) {
+        *iterations = 0;
+        bool released[kAngles] = {};
+        for (int round = 0; round < 6; round++) {
+            std::vector<int> fixed;
+            for (int i = 0; i < kAngles; i++) {
+                const int d = 6 + i;
+                if (held[d]) {
+                    double lo, hi;
+                    poise_dof_limits(d, &lo, &hi);
+                    angle[i] = held[d] < 0 ? lo : hi;
+                    fixed.push_back(i);
+                }
+                set_held(i, held[d] != 0);
+            }
+            ceres::Solve(so, &problem, s);
+            for (const auto &it : s->iterations)
+                if (it.iteration > 0 && it.step_is_successful) radius = it.trust_region_radius;
+            *iterations += static_cast<int>(s->iterations.size());
+            if (!s->IsSolutionUsable()) return;
+            bool changed = false;
+            for (int i = 0; i < kAngles; i++) {
+                double lo, hi;
+                poise_dof_limits(6 + i, &lo, &hi);
+                if (angle[i] < lo) held[6 + i] = -1, changed = true;
+                if (angle[i] > hi) held[6 + i] = 1, changed = true;
+            }
+            if (changed) continue;
+            if (fixed.empty()) return;
+            // Release held angles the data pull back inside, each at most once
+            // per call: an angle the data barely see (a twist) can otherwise
+            // cycle held -> released -> out of range -> held (measured: up to 6
+            // solves of 20 iterations on CMU 131_01).
+            double g[kAngles];
+            angle_gradient(fixed, g);
+            for (int i : fixed) {
+                signed char &h = held[6 + i];
+                if (released[i]) continue;
+                if ((h > 0 && g[i] > 0) || (h < 0 && g[i] < 0))
+                    h = 0, released[i] = true, changed = true;
+            }
+            if (!changed) return;
+        }
+        for (int i = 0; i < kAngles; i++) {
+            double lo, hi;
+            poise_dof_limits(6 + i, &lo, &hi);
+            angle[i] = std::min(hi, std::max(lo, angle[i]));
+        }
+    }
+};
+
+extern "C" int poise_ceres_marker_solver_new(const poise_body *body,
+                                             const poise_ceres_marker *markers, int n,
+                                             poise_ceres_marker_solver **out, poise_error *err) {
+    *out = nullptr;
+    if (n < 1) return poise_error_set(err, "marker fit: no marker with a positive weight");
+    for (int a = 0; a < n; a++)
+        if (markers[a].joint < 0 || markers[a].joint >= POISE_JOINT_COUNT)
+            return poise_error_set(err, "marker fit: marker %d on joint %d", a, markers[a].joint);
+    poise_ceres::quiet();
+    auto *S = new (std::nothrow) poise_ceres_marker_solver;
+    if (!S) return poise_error_set(err, "marker fit: out of memory");
+    MarkerFrame &F = S->F;
+    F.body = body;
+    F.m.assign(markers, markers + n);
+    F.off.assign(static_cast<size_t>(n), poise_vec3{0, 0, 0});
+    F.target.assign(static_cast<size_t>(n), poise_vec3{0, 0, 0});
+    F.sw.assign(static_cast<size_t>(n), 1.0);
+    F.ancestors.assign(static_cast<size_t>(n), 0);
+    F.p.assign(static_cast<size_t>(n), poise_vec3{0, 0, 0});
+    for (int a = 0; a < n; a++)
+        for (int j = markers[a].joint; j > 0; j = poise_joint_parent(j))
+            for (int d = poise_joint_first_dof(j);
+                 d < poise_joint_first_dof(j) + poise_joint_dof_count(j); d++)
+                F.ancestors[a] |= uint64_t{1} << (d - 6);
+    S->problem.AddParameterBlock(S->root, 6);
+    S->blocks.push_back(S->root);
+    for (int i = 0; i < kAngles; i++) {
+        S->problem.AddParameterBlock(&S->angle[i], 1);
+        S->blocks.push_back(&S->angle[i]);
+    }
+    S->cost = new MarkerCost(&F);
+    S->problem.AddResidualBlock(S->cost, nullptr, S->blocks);
+    for (int i = 0; i < kAngles; i++) {
+        S->hold[i] = new AngleHold;
+        S->problem.AddResidualBlock(S->hold[i], nullptr, &S->angle[i]);
+    }
+    *out = S;
+    return 0;
+}
+
+extern "C" void poise_ceres_marker_solver_free(poise_ceres_marker_solver *S) {
+    delete S;
+}
+
+extern "C" int poise_ceres_marker_solver_solve(poise_ceres_marker_solver *S,
+                                               const poise_vec3 *offsets, const poise_vec3 *targets,
+                                               const double *w, const poise_ceres_options *opt,
+                                               poise_pose *pose, signed char *held,
+                                               poise_ceres_summary *summary, poise_error *err) {
+    auto t0 = std::chrono::steady_clock::now();
+    poise_ceres_options o = poise_ceres::options_or_default(opt);
+    MarkerFrame &F = S->F;
+    const int n = static_cast<int>(F.m.size());
+    int active = 0;
+    for (int a = 0; a < n; a++) {
+        double wa = w ? w[a] : 1.0;
+        if (wa > 0 && !finite3(targets[a]))
+            return poise_error_set(err, "marker fit: target %d is not finite", a);
+        F.sw[a] = wa > 0 ? std::sqrt(wa) : 0.0;
+        F.target[a] = wa > 0 ? targets[a] : poise_vec3{0, 0, 0};
+        F.off[a] = offsets ? offsets[a] : poise_vec3{0, 0, 0};
+        active += wa > 0;
+    }
+    if (active < 1) return poise_error_set(err, "marker fit: no marker with a positive weight");
+    double x[POISE_DOF_COUNT];
+    poise_ceres::pose_to_params(*pose, x, &F.q0);
+    for (int k = 0; k < 6; k++)
+        S->root[k] = x[k];
+    for (int i = 0; i < kAngles; i++) {
+        S->angle[i] = x[6 + i];
+        S->hold[i]->start = x[6 + i];
+        S->hold[i]->w = o.angle_damping ? o.angle_damping[i] : o.damping;
+    }
+    ceres::Solver::Options so;
+    poise_ceres::base_options(o, &so);
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    // A warm start also starts from the trust region the last solve ended with
+    // (a frame like the last is as hard as the last): from 1e8 every solve
+    // first spent ~6 rejected steps shrinking it on rigs with directions the
+    // markers barely see (Mixamo, CMU).
+    if (!o.cold_start && S->radius > 0)
+        so.initial_trust_region_radius =
+            std::min(so.initial_trust_region_radius, std::max(1.0, S->radius));
+    ceres::Solver::Summary s;
+    int iterations = 0;
+    signed char held_local[POISE_DOF_COUNT] = {0};
+    S->solve_with_limits(so, held ? held : held_local, &s, &iterations);
+    if (!s.IsSolutionUsable())
+        return poise_error_set(err, "marker fit: Ceres failed: %s", s.message.c_str());
+    for (int k = 0; k < 6; k++)
+        x[k] = S->root[k];
+    for (int i = 0; i < kAngles; i++)
+        x[6 + i] = S->angle[i];
+    params_to_pose(x, F.q0, pose);
+    poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
+    if (summary) summary->iterations = iterations;
+    return 0;
+}
+
 extern "C" int poise_ceres_fit_markers(const poise_body *body, const poise_ceres_marker *markers,
                                        const poise_vec3 *offsets, int n, const poise_vec3 *targets,
                                        const double *w, const poise_ceres_options *opt,
                                        poise_pose *pose, signed char *held,
                                        poise_ceres_summary *summary, poise_error *err) {
-    poise_ceres::quiet();
-    auto t0 = std::chrono::steady_clock::now();
-    poise_ceres_options o = poise_ceres::options_or_default(opt);
+    int active = 0;
     for (int i = 0; i < n; i++)
-        if ((!w || w[i] > 0) && !finite3(targets[i]))
-            return poise_error_set(err, "marker fit: target %d is not finite", i);
-    double x[POISE_DOF_COUNT];
-    poise_quat q0;
-    poise_ceres::pose_to_params(*pose, x, &q0);
-    std::vector<int> no_blocks;
-    auto *cost = new FrameMarkerCost(body, markers, n, targets, w, offsets, no_blocks, q0);
-    if (cost->active() < 1) {
-        delete cost;
-        return poise_error_set(err, "marker fit: no marker with a positive weight");
+        active += !w || w[i] > 0;
+    if (active < 1) return poise_error_set(err, "marker fit: no marker with a positive weight");
+    poise_ceres_marker_solver *S;
+    if (poise_ceres_marker_solver_new(body, markers, n, &S, err)) return -1;
+    int rc = poise_ceres_marker_solver_solve(S, offsets, targets, w, opt, pose, held, summary, err);
+    poise_ceres_marker_solver_free(S);
+    return rc;
+}
+
+// ---- subject calibration: one Gauss-Newton step of the marker offsets ----
+//
+// The joint problem over k poses p_f and the offsets o is
+//   sum_f |r_f(p_f, o)|^2 + prior^2 |o|^2,  r_f = X(p_f)(local + o) - y_f.
+// With every pose at its optimum for the current offsets, eliminating the pose
+// steps from the joint Gauss-Newton system (a Schur complement, frame by frame)
+// leaves the offsets' reduced system
+//   [sum_f (B^T B - C_f^T H_f^-1 C_f) + prior^2 I] do = -(sum_f B^T r_f + prior^2 o),
+// with A_f = dr/dp (free DOFs), B = dr/do (R_joint per marker), H_f = A^T A +
+// damping^2 on the angles and C_f = A^T B. Unlike the offsets-only closed form
+// (poses held), it accounts for the poses following the offsets, so the
+// alternation converges in a few rounds instead of creeping along the
+// pose/offset valley (measured: 0.2 mm per round after 12 rounds on Bandai).
+// Pose-block damping inside the Schur complement (metres of residual per
+// radian, squared): 0.1, a hundred times the pose solves' 1e-3, so pose
+// directions the markers barely see do not let near-null offset directions
+// into the step (at 1e-3 the steps ran away by metres on Bandai). 0.01 fitted
+// the markers a little better still (CMU 131_01 1.4 vs 1.8 mm median) but the
+// restyle of its fit then failed to balance on some frames and popped
+// (tests/unit/test_restyle.c); 0.1 keeps it at 0 pops.
+constexpr double kSchurPoseDamping2 = 1e-2;
+
+extern "C" int poise_ceres_marker_offset_step(const poise_body *body,
+                                              const poise_ceres_marker *markers, int n, int k,
+                                              const poise_pose *poses, const poise_vec3 *targets,
+                                              const signed char *held, double damping, double prior,
+                                              double lm, poise_vec3 *offsets, double *moved_m,
+                                              poise_error *err) {
+    if (n < 1 || k < 1) return poise_error_set(err, "offset step: %d markers, %d frames", n, k);
+    const int no = 3 * n;
+    Eigen::MatrixXd S = Eigen::MatrixXd::Identity(no, no) * (prior * prior);
+    Eigen::VectorXd g(no);
+    for (int a = 0; a < n; a++)
+        for (int c = 0; c < 3; c++)
+            g[3 * a + c] = prior * prior * (&offsets[a].x)[c];
+    Eigen::MatrixXd A(no, POISE_DOF_COUNT), C(POISE_DOF_COUNT, no),
+        H(POISE_DOF_COUNT, POISE_DOF_COUNT);
+    std::vector<double> J(3 * POISE_DOF_COUNT);
+    for (int f = 0; f < k; f++) {
+        const poise_pose &pose = poses[f];
+        poise_fk fk;
+        poise_fk_compute(body, &pose, &fk);
+        const signed char *h = held ? held + static_cast<size_t>(f) * POISE_DOF_COUNT : nullptr;
+        for (int a = 0; a < n; a++) {
+            const poise_xform &X = fk.joint[markers[a].joint];
+            poise_vec3 p = poise_xform_apply(X, poise_v3_add(markers[a].local, offsets[a]));
+            poise_vec3 y = targets[static_cast<size_t>(f) * n + a];
+            if (!finite3(y) || !finite3(p))
+                return poise_error_set(err, "offset step: frame %d marker %d not finite", f, a);
+            poise_fk_jacobian(body, &pose, &fk, markers[a].joint, p, J.data());
+            poise_mat3 R = poise_quat_to_mat3(X.rot);
+            poise_vec3 r = poise_v3_sub(p, y);
+            for (int row = 0; row < 3; row++)
+                for (int d = 0; d < POISE_DOF_COUNT; d++)
+                    A(3 * a + row, d) = (h && h[d]) ? 0.0 : J[row * POISE_DOF_COUNT + d];
+            // B^T B = R^T R = I per marker; B^T r = R^T r.
+            for (int c = 0; c < 3; c++) {
+                S(3 * a + c, 3 * a + c) += 1.0;
+                g[3 * a + c] += R.m[c] * r.x + R.m[3 + c] * r.y + R.m[6 + c] * r.z;
+            }
+            // C = A^T B: the marker's 3 rows of A times R.
+            for (int d = 0; d < POISE_DOF_COUNT; d++)
+                for (int c = 0; c < 3; c++)
+                    C(d, 3 * a + c) = A(3 * a, d) * R.m[c] + A(3 * a + 1, d) * R.m[3 + c] +
+                                      A(3 * a + 2, d) * R.m[6 + c];
+        }
+        H.noalias() = A.transpose() * A;
+        for (int d = 6; d < POISE_DOF_COUNT; d++)
+            H(d, d) += (h && h[d]) ? 1.0 : std::max(damping * damping, kSchurPoseDamping2);
+        for (int d = 0; d < 6; d++)
+            H(d, d) += 1e-12;
+        Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+        S.noalias() -= C.transpose() * ldlt.solve(C);
     }
-    ceres::Problem problem;
-    problem.AddResidualBlock(cost, nullptr, x);
-    if (o.damping > 0 || o.angle_damping)
-        problem.AddResidualBlock(new AngleDamping(x, o.damping, o.angle_damping), nullptr, x);
-    ceres::Solver::Options so;
-    poise_ceres::base_options(o, &so);
-    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    ceres::Solver::Summary s;
-    int iterations = 0;
-    signed char held_local[POISE_DOF_COUNT] = {0};
-    signed char *h = held ? held : held_local;
-    poise_ceres_solve_pose_with_limits(so, &problem, x, h, &s, &iterations);
-    if (!s.IsSolutionUsable())
-        return poise_error_set(err, "marker fit: Ceres failed: %s", s.message.c_str());
-    params_to_pose(x, q0, pose);
-    poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
-    if (summary) summary->iterations = iterations;
+    S.diagonal() *= 1.0 + lm;
+    Eigen::VectorXd step = S.ldlt().solve(-g);
+    if (!step.allFinite()) return poise_error_set(err, "offset step: singular system");
+    double moved = 0;
+    for (int a = 0; a < n; a++) {
+        poise_vec3 d = {step[3 * a], step[3 * a + 1], step[3 * a + 2]};
+        moved = std::max(moved, poise_v3_norm(d));
+        offsets[a] = poise_v3_add(offsets[a], d);
+    }
+    if (moved_m) *moved_m = moved;
     return 0;
 }

@@ -54,6 +54,15 @@ typedef struct poise_fit_clip_options {
     /* 1 (default): each frame starts from a constant-velocity prediction of the
      * previous two; 0: from the previous frame. */
     int predict;
+    /* Offset step of the subject calibration. 0 (default): closed form with the
+     * poses held. 1: the Gauss-Newton step of the joint pose + offset problem
+     * with the poses eliminated (poise_ceres_marker_offset_step; closed form
+     * when it overshoots or with fewer than 8 calibration frames): fits the
+     * markers better (median mapped-joint error on Bandai 0.3-0.6 -> 0.2-0.5
+     * mm, CMU 131_01 1.9 -> 1.8 mm, Mixamo 1.4 -> 1.2 mm), but its fits change
+     * restyle outcomes (the torso-help reach of tests/cli/restyle.sh popped on
+     * guide_normal), so it is not the default yet. */
+    int calibration_gauss_newton;
 } poise_fit_clip_options;
 
 void poise_fit_clip_options_default(poise_fit_clip_options *opt);

@@ -86,6 +86,45 @@ int poise_ceres_fit_markers(const poise_body *body, const poise_ceres_marker *ma
                             const double *w, const poise_ceres_options *opt, poise_pose *pose,
                             signed char *held, poise_ceres_summary *summary, poise_error *err);
 
+/* A reusable solver of poise_ceres_fit_markers problems for one body and one
+ * marker set: the Ceres problem is built once and every solve only updates the
+ * offsets, targets, weights and start, so a tracking loop pays no per-frame
+ * problem construction. body and markers must outlive the solver (markers are
+ * copied; the body is read at every solve). n >= 1. One thread at a time
+ * per solver; distinct solvers are independent. 0 on success (*out set). */
+typedef struct poise_ceres_marker_solver poise_ceres_marker_solver;
+
+int poise_ceres_marker_solver_new(const poise_body *body, const poise_ceres_marker *markers, int n,
+                                  poise_ceres_marker_solver **out, poise_error *err);
+
+/* One frame, exactly as poise_ceres_fit_markers with the solver's body and
+ * markers (offsets, targets and w: n entries as the solver's markers). */
+int poise_ceres_marker_solver_solve(poise_ceres_marker_solver *solver, const poise_vec3 *offsets,
+                                    const poise_vec3 *targets, const double *w,
+                                    const poise_ceres_options *opt, poise_pose *pose,
+                                    signed char *held, poise_ceres_summary *summary,
+                                    poise_error *err);
+
+/* NULL is fine. */
+void poise_ceres_marker_solver_free(poise_ceres_marker_solver *solver);
+
+/* Subject calibration of marker offsets, one Gauss-Newton step of the joint
+ * problem sum_f |X(pose_f)(local + off) - target_f|^2 + prior^2 |off|^2 over
+ * k frames with every pose taken at its optimum for the current offsets (the
+ * pose steps eliminated frame by frame: a Schur complement), so the step
+ * accounts for the poses following the offsets. poses: k solved poses;
+ * targets: k x n (frame-major); held: k x 48 limit active sets of those solves
+ * (held angles stay fixed) or NULL; damping: the angle damping the pose solves
+ * used (metres per radian). lm >= 0: Levenberg-Marquardt damping of the
+ * reduced system (its diagonal times 1 + lm; 0 = the Gauss-Newton step).
+ * offsets (n) in/out; *moved_m (may be NULL) gets
+ * the largest offset change. Re-solve the poses and repeat until it is small.
+ * 0 on success. */
+int poise_ceres_marker_offset_step(const poise_body *body, const poise_ceres_marker *markers, int n,
+                                   int k, const poise_pose *poses, const poise_vec3 *targets,
+                                   const signed char *held, double damping, double prior, double lm,
+                                   poise_vec3 *offsets, double *moved_m, poise_error *err);
+
 /* ---- tag corners seen by cameras (fit/corners_ceres.cc) ---- */
 
 struct poise_camera;
