@@ -17,7 +17,7 @@ void poise_fit_clip_options_default(poise_fit_clip_options *o) {
     o->calibration_frames = 24;
     o->fit_offsets = 1;
     o->offset_prior = 0.05;
-    o->max_iterations = 20;
+    o->max_iterations = 10;
     o->function_tolerance = 1e-6;
     o->predict = 1;
     o->calibration_gauss_newton = 0;
@@ -119,6 +119,7 @@ typedef struct clip_fit {
     /* Coarse pass: frames sample[k] with poses coarse[k]. */
     int nsamples, *sample;
     poise_pose *coarse;
+    long coarse_iterations;
     /* Tracking: per-angle damping (weak_dof) and which angles it holds harder. */
     double angle_damping[POISE_ANGLE_COUNT];
     signed char weak[POISE_ANGLE_COUNT];
@@ -382,8 +383,10 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
         /* Coarse poses only seed the calibration and the chunks, which solve
          * them again: a loose tolerance halves the pass. */
         if (k > 0) o.function_tolerance = COARSE_TOLERANCE;
+        poise_ceres_summary sum = {0};
         rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o, &pose,
-                                             held, NULL, err);
+                                             held, &sum, err);
+        F->coarse_iterations += sum.iterations;
         if (rc) poise_error_prefix(err, "frame %d", f);
         F->coarse[k] = pose;
     }
@@ -408,8 +411,8 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
  * cost, or after CALIB_MAX_ROUNDS (with the best state). The closed form alone
  * creeps along the pose/offset valley (still 0.2 mm per round after 12 rounds
  * on Bandai), but what it still gains there is below the noise of the
- * tracking: stopping at 1% per round gives the same median errors on the 22
- * clips of tests/unit/test_fit_clip.c in 2-8 rounds instead of 12. Fewer than
+ * tracking: 8 rounds (stopping early at < 1% gain per round) give the same
+ * median errors on the 22 clips of tests/unit/test_fit_clip.c as 12. Fewer than
  * CALIB_MIN_SCHUR_FRAMES frames leave the joint problem underdetermined (the
  * offsets would absorb the poses' errors): closed form only. */
 #define CALIB_MAX_ROUNDS 8
@@ -675,8 +678,10 @@ int poise_fit_clip(const poise_clip *clip, const poise_rigmap *map,
     if (set_proportions(&F, map, !strcmp(map->method, "canonical"), err)) goto done;
     for (int i = 0; i < F.n; i++)
         F.m[i] = target_marker(&F.body, F.tgt[i]);
+    double t_coarse = fit_now_s();
     if (coarse_pass(&F, err)) goto done;
     double tc = fit_now_s();
+    res->coarse_time_s = tc - t_coarse;
     if (opt.fit_offsets && calibrate(&F, res, err)) goto done;
     res->calibration_time_s = fit_now_s() - tc;
     F.poses = malloc(sizeof *F.poses * (size_t)F.nframes);
@@ -688,6 +693,7 @@ int poise_fit_clip(const poise_clip *clip, const poise_rigmap *map,
     set_damping(&F);
     F.nchunks = opt.threads < 1 ? 1 : opt.threads > 64 ? 64 : opt.threads;
     if (F.nchunks > F.nframes) F.nchunks = F.nframes;
+    double tt = fit_now_s();
     if (fit_parallel_for(F.nchunks, F.nchunks, track_chunk, &F)) {
         for (int c = 0; c < F.nchunks; c++)
             if (F.chunk_err[c].message[0]) {
@@ -696,11 +702,13 @@ int poise_fit_clip(const poise_clip *clip, const poise_rigmap *map,
             }
         goto done;
     }
+    res->tracking_time_s = fit_now_s() - tt;
     if (measure(&F, res, err)) goto done;
     long it = 0;
     for (int f = 0; f < F.nframes; f++)
         it += F.iters[f];
     res->mean_iterations = (double)it / F.nframes;
+    res->solver_iterations = it + F.coarse_iterations + res->calibration_iterations;
     res->body = F.body;
     res->nframes = F.nframes;
     res->frame_time = clip->frame_time;

@@ -44,9 +44,11 @@ typedef struct poise_fit_clip_options {
      * 2 cm costs as much as a 1 mm miss; it only settles directions the data
      * leave free. */
     double offset_prior;
-    /* Iteration cap of each per-frame solve (Levenberg-Marquardt, bounded).
-     * Default 20. Each frame starts from a constant-velocity prediction of the
-     * previous two. */
+    /* Iteration cap of each per-frame solve (Levenberg-Marquardt, bounded) in
+     * tracking. Default 10: the solves that reach it creep along directions
+     * the markers barely see (a twist) at < 0.01 mm per iteration; 20 cost 20%
+     * more time on CMU 131_01 for the same median error. Each frame starts
+     * from a constant-velocity prediction of the previous two. */
     int max_iterations;
     /* Relative cost decrease at which a frame stops (Ceres function tolerance).
      * Default 1e-6: fitted positions move < 0.01 mm past it. */
@@ -96,6 +98,9 @@ typedef struct poise_fit_clip_result {
     double mean_iterations;     /* per-frame solver iterations in tracking, mean */
     double time_s;              /* wall time of the whole fit */
     double calibration_time_s;  /* of which subject calibration */
+    double coarse_time_s;       /* of which the coarse pass (frame 0 included) */
+    double tracking_time_s;     /* of which the tracking pass */
+    long solver_iterations;     /* Ceres iterations of all stages, summed */
 } poise_fit_clip_result;
 
 /* Fits the canonical body to a clip of any rig through a rig map: every mapped
