@@ -219,11 +219,11 @@ static poise_mat3 frame_from(poise_vec3 left, poise_vec3 up) {
 
 /* Root of frame 0 from the pelvis-carried markers (pelvis, hips, abdomen) and the
  * first mapped spine/head marker above them. */
-static int init_root(clip_fit *F, poise_pose *pose, poise_error *err) {
+static int init_root(clip_fit *F, int frame, poise_pose *pose, poise_error *err) {
     poise_pose_rest(&F->body, pose);
     poise_fk rest;
     poise_fk_compute(&F->body, pose, &rest);
-    const poise_vec3 *P = F->pos; /* frame 0 */
+    const poise_vec3 *P = F->pos + (size_t)frame * F->n;
     int ip = F->marker_of[POISE_PELVIS], il = F->marker_of[POISE_HIP_L],
         ir = F->marker_of[POISE_HIP_R];
     int iu = -1, up_joint = -1;
@@ -359,6 +359,18 @@ static poise_pose predict(const clip_fit *F, const poise_pose *prev2, const pois
     return p;
 }
 
+/* A coarse-pass frame whose solve leaves an RMS marker error above this
+ * (metres; a good fit without offsets is at 5-20 mm) is solved again from the
+ * global initialisation of frame 0 (root from the hips and spine, swing of
+ * every joint), and the better of the two kept: a start from a far-apart or
+ * very different previous sample can end in a wrong basin (bvhio's 2-frame
+ * example: 8-29 mm median error depending on rounding, 7.7 with the retry). */
+#define COARSE_RETRY_RMS 0.03
+
+static double rms_of(const clip_fit *F, double cost) {
+    return sqrt(2.0 * cost / (3.0 * F->n));
+}
+
 /* Coarse pass over sampled frames, markers without offsets. */
 static int coarse_pass(clip_fit *F, poise_error *err) {
     int stride = (F->nframes + 239) / 240;
@@ -368,7 +380,7 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
     F->coarse = malloc(sizeof *F->coarse * (size_t)F->nsamples);
     if (!F->sample || !F->coarse) return poise_error_set(err, "fit: out of memory");
     poise_pose pose;
-    if (init_root(F, &pose, err)) return -1;
+    if (init_root(F, 0, &pose, err)) return -1;
     swing_init(F, F->pos, &pose);
     poise_ceres_options o;
     signed char held[POISE_DOF_COUNT] = {0};
@@ -377,6 +389,7 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
     int rc = 0;
     for (int k = 0; k < F->nsamples && !rc; k++) {
         int f = k * stride;
+        const poise_vec3 *y = F->pos + (size_t)f * F->n;
         F->sample[k] = f;
         solver_options(F, k == 0 ? 200 : 50, &o);
         o.cold_start = k == 0 || stride > 4; /* far apart samples are not warm starts */
@@ -384,9 +397,26 @@ static int coarse_pass(clip_fit *F, poise_error *err) {
          * them again: a loose tolerance halves the pass. */
         if (k > 0) o.function_tolerance = COARSE_TOLERANCE;
         poise_ceres_summary sum = {0};
-        rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o, &pose,
-                                             held, &sum, err);
+        rc = poise_ceres_marker_solver_solve(S, F->off, y, NULL, &o, &pose, held, &sum, err);
         F->coarse_iterations += sum.iterations;
+        if (!rc && k > 0 && rms_of(F, sum.final_cost) > COARSE_RETRY_RMS) {
+            poise_pose retry;
+            signed char held2[POISE_DOF_COUNT] = {0};
+            poise_ceres_summary sum2 = {0};
+            rc = init_root(F, f, &retry, err);
+            if (!rc) {
+                swing_init(F, y, &retry);
+                solver_options(F, 200, &o);
+                o.cold_start = 1;
+                rc = poise_ceres_marker_solver_solve(S, F->off, y, NULL, &o, &retry, held2, &sum2,
+                                                     err);
+                F->coarse_iterations += sum2.iterations;
+            }
+            if (!rc && sum2.final_cost < sum.final_cost) {
+                pose = retry;
+                memcpy(held, held2, sizeof held);
+            }
+        }
         if (rc) poise_error_prefix(err, "frame %d", f);
         F->coarse[k] = pose;
     }
@@ -488,8 +518,15 @@ static int calibrate(clip_fit *F, poise_fit_clip_result *res, poise_error *err) 
         free(C.cost);
         return poise_error_set(err, "fit: out of memory");
     }
+    int *sample_of = malloc(sizeof *sample_of * (size_t)k);
+    if (!sample_of) {
+        free(C.frame), free(C.poses), free(C.iters), free(C.held), free(C.solver), free(C.targets);
+        free(C.cost);
+        return poise_error_set(err, "fit: out of memory");
+    }
     for (int i = 0; i < k; i++) {
         int s = k == 1 ? 0 : (int)((double)i * (F->nsamples - 1) / (k - 1) + 0.5);
+        sample_of[i] = s;
         C.frame[i] = F->sample[s];
         C.poses[i] = F->coarse[s];
         memcpy(C.targets + (size_t)i * F->n, F->pos + (size_t)C.frame[i] * F->n,
@@ -554,7 +591,14 @@ static int calibrate(clip_fit *F, poise_fit_clip_result *res, poise_error *err) 
     if (!rc && rounds >= maxr) {
         memcpy(F->off, base, sizeof base);
     }
-    free(base_poses), free(base_held);
+    /* The calibrated poses are better starts than the coarse ones (solved with
+     * the final offsets' predecessors rather than none): the tracking chunks
+     * start from them where they coincide (bvhio's 2-frame example: 41 -> 8 mm
+     * median error). */
+    if (!rc)
+        for (int i = 0; i < k; i++)
+            F->coarse[sample_of[i]] = base_poses[i];
+    free(base_poses), free(base_held), free(sample_of);
     long it = 0;
     for (int i = 0; i < k; i++)
         it += C.iters[i];

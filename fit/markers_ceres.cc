@@ -96,59 +96,55 @@ void poise_ceres_solve_pose_with_limits(const ceres::Solver::Options &so, ceres:
 
 // ---- the reusable marker solver ----
 //
-// Parameter blocks: the root (tx, ty, tz, rx, ry, rz; r a rotation vector on the
-// left of q0) as one block of 6, then one block of 1 per joint angle. One block
-// per angle lets the limits' active set hold an angle with
-// SetParameterBlockConstant: Ceres then asks for no Jacobian of it and drops it
-// from the linear system. (A SubsetManifold on one 48-block did the same but
-// cost a dense 48 x 48 plus-Jacobian product per residual block and
-// evaluation, ~40% of the tracking time on CMU 131_01, whose ankles sit at
-// their limits.) The damping prior is one 1 x 1 residual block per angle, not
-// a dense 42 x 48 block.
+// One parameter block of 48 (root tx, ty, tz, rx, ry, rz with r a rotation
+// vector on the left of q0, then the 42 angles) and one residual block: 3 rows
+// per marker, then the 42 rows of the angle damping prior. The limits' active
+// set holds an angle by zeroing its Jacobian column (its damping row included):
+// with a zero column and zero gradient the Levenberg-Marquardt step leaves it
+// exactly where it was clamped. (A SubsetManifold on the block cost a dense
+// 48 x 48 plus-Jacobian product per evaluation, ~40% of the tracking time on
+// CMU 131_01, whose ankles sit at their limits; one block per angle with
+// SetParameterBlockConstant cost ~15% in Ceres' per-block Jacobian writes.)
 
 namespace {
 
 constexpr int kAngles = POISE_ANGLE_COUNT;
-constexpr int kBlocks = 1 + kAngles;
 
-// State the cost functions read, owned by the solver and updated between solves
-// (Ceres holds only the cost functions, which point here).
+// State the cost function reads, owned by the solver and updated between
+// solves (Ceres holds only the cost function, which points here).
 struct MarkerFrame {
     const poise_body *body = nullptr;
     std::vector<poise_ceres_marker> m;
-    std::vector<poise_vec3> off;     // per marker, in the carrying joint's frame
-    std::vector<poise_vec3> target;  // per marker, world
-    std::vector<double> sw;          // sqrt(weight) per marker; 0 leaves it out
-    std::vector<uint64_t> ancestors; // per marker: bit i = angle i moves it
-    std::vector<poise_vec3> p;       // scratch of MarkerCost: marker world positions
+    std::vector<poise_vec3> off;                 // per marker, in the carrying joint's frame
+    std::vector<poise_vec3> target;              // per marker, world
+    std::vector<double> sw;                      // sqrt(weight) per marker; 0 leaves it out
+    std::vector<uint64_t> ancestors;             // per marker: bit i = angle i moves it
+    std::vector<poise_vec3> p;                   // scratch of MarkerCost: marker world positions
+    double w[kAngles] = {}, start[kAngles] = {}; // damping prior w (angle - start)
+    bool held[kAngles] = {};                     // held at a limit: column zeroed
+    bool all_columns = false;                    // held columns too (gradient test)
     poise_quat q0{1, 0, 0, 0};
 };
 
-// 3 residuals per marker, sqrt(w) (X(pose)(local + off) - target), over all
-// kBlocks blocks. One forward kinematics per evaluation; each angle's world axis
-// and origin computed once and shared by every marker it moves.
+// Residuals sqrt(w) (X(pose)(local + off) - target) per marker, then
+// w_i (angle_i - start_i). One forward kinematics per evaluation; each angle's
+// world axis and origin computed once and shared by every marker it moves.
 class MarkerCost : public ceres::CostFunction {
   public:
     explicit MarkerCost(MarkerFrame *F) : F_(F) {
-        set_num_residuals(3 * static_cast<int>(F->m.size()));
-        mutable_parameter_block_sizes()->push_back(6);
-        for (int i = 0; i < kAngles; i++)
-            mutable_parameter_block_sizes()->push_back(1);
+        set_num_residuals(3 * static_cast<int>(F->m.size()) + kAngles);
+        mutable_parameter_block_sizes()->push_back(POISE_DOF_COUNT);
     }
 
     bool Evaluate(double const *const *params, double *res, double **jac) const override {
-        const MarkerFrame &F = *F_;
+        MarkerFrame &F = *F_;
+        const double *x = params[0];
         poise_pose pose;
-        double x[POISE_DOF_COUNT];
-        for (int k = 0; k < 6; k++)
-            x[k] = params[0][k];
-        for (int i = 0; i < kAngles; i++)
-            x[6 + i] = params[1 + i][0];
         params_to_pose(x, F.q0, &pose);
         poise_fk fk;
         poise_fk_compute(F.body, &pose, &fk);
         const int n = static_cast<int>(F.m.size());
-        std::vector<poise_vec3> &p = F_->p; // scratch: one solver is used by one thread
+        std::vector<poise_vec3> &p = F.p; // scratch: one solver is used by one thread
         for (int a = 0; a < n; a++) {
             const poise_xform &X = fk.joint[F.m[a].joint];
             p[a] = poise_xform_apply(X, poise_v3_add(F.m[a].local, F.off[a]));
@@ -157,32 +153,30 @@ class MarkerCost : public ceres::CostFunction {
             res[3 * a + 1] = s * (p[a].y - F.target[a].y);
             res[3 * a + 2] = s * (p[a].z - F.target[a].z);
         }
-        if (!jac) return true;
-        if (jac[0]) {
-            double Jl[9];
-            left_jacobian(x + 3, Jl);
-            for (int a = 0; a < n; a++) {
-                double s = F.sw[a];
-                // d p / d (world rotation w) = -[p - root]x; times Jl for r.
-                poise_vec3 d = poise_v3_sub(p[a], pose.root_pos);
-                const double K[9] = {0, d.z, -d.y, -d.z, 0, d.x, d.y, -d.x, 0};
-                for (int r = 0; r < 3; r++) {
-                    double *row = jac[0] + (3 * a + r) * 6;
-                    row[0] = r == 0 ? s : 0.0, row[1] = r == 1 ? s : 0.0, row[2] = r == 2 ? s : 0.0;
-                    for (int c = 0; c < 3; c++)
-                        row[3 + c] = s * (K[3 * r] * Jl[c] + K[3 * r + 1] * Jl[3 + c] +
-                                          K[3 * r + 2] * Jl[6 + c]);
-                }
+        for (int i = 0; i < kAngles; i++)
+            res[3 * n + i] = F.w[i] * (x[6 + i] - F.start[i]);
+        if (!jac || !jac[0]) return true;
+        constexpr int C = POISE_DOF_COUNT;
+        double *J = jac[0];
+        std::memset(J, 0, sizeof(double) * static_cast<size_t>(num_residuals()) * C);
+        double Jl[9];
+        left_jacobian(x + 3, Jl);
+        for (int a = 0; a < n; a++) {
+            double s = F.sw[a];
+            // d p / d (world rotation w) = -[p - root]x; times Jl for r.
+            poise_vec3 d = poise_v3_sub(p[a], pose.root_pos);
+            const double K[9] = {0, d.z, -d.y, -d.z, 0, d.x, d.y, -d.x, 0};
+            for (int r = 0; r < 3; r++) {
+                double *row = J + (3 * a + r) * C;
+                row[r] = s;
+                for (int c = 0; c < 3; c++)
+                    row[3 + c] = s * (K[3 * r] * Jl[c] + K[3 * r + 1] * Jl[3 + c] +
+                                      K[3 * r + 2] * Jl[6 + c]);
             }
         }
         // World axis and origin of each angle: R = Rz Rx Ry, so Z is the parent's
         // axis, X is turned by Rz, Y by Rz Rx (as poise_fk_jacobian).
         for (int j = 1; j < POISE_JOINT_COUNT; j++) {
-            const int first = poise_joint_first_dof(j), count = poise_joint_dof_count(j);
-            bool wanted = false;
-            for (int d = first; d < first + count; d++)
-                wanted = wanted || jac[1 + d - 6];
-            if (!wanted) continue;
             poise_quat acc = fk.joint[poise_joint_parent(j)].rot;
             const poise_vec3 origin = fk.joint[j].pos;
             static const int order[3] = {2, 0, 1};
@@ -190,21 +184,20 @@ class MarkerCost : public ceres::CostFunction {
                 int axis = order[k], d = poise_joint_dof(j, axis);
                 if (d < 0) continue;
                 const int i = d - 6;
-                if (jac[1 + i]) {
+                if (F.all_columns || !F.held[i]) {
                     poise_vec3 e = {axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0,
                                     axis == 2 ? 1.0 : 0.0};
                     poise_vec3 w = poise_quat_rotate(acc, e);
-                    double *col = jac[1 + i];
                     const uint64_t bit = uint64_t{1} << i;
                     for (int a = 0; a < n; a++) {
-                        if (!(F.ancestors[a] & bit)) {
-                            col[3 * a] = col[3 * a + 1] = col[3 * a + 2] = 0.0;
-                            continue;
-                        }
+                        if (!(F.ancestors[a] & bit)) continue;
                         poise_vec3 c = poise_v3_cross(w, poise_v3_sub(p[a], origin));
                         double s = F.sw[a];
-                        col[3 * a] = s * c.x, col[3 * a + 1] = s * c.y, col[3 * a + 2] = s * c.z;
+                        J[(3 * a) * C + d] = s * c.x;
+                        J[(3 * a + 1) * C + d] = s * c.y;
+                        J[(3 * a + 2) * C + d] = s * c.z;
                     }
+                    J[(3 * n + i) * C + d] = F.w[i];
                 }
                 acc = poise_quat_mul(acc, poise_quat_about(axis, pose.angle[i]));
             }
@@ -216,28 +209,13 @@ class MarkerCost : public ceres::CostFunction {
     MarkerFrame *F_;
 };
 
-// w * (angle - start) for one angle; w and start set before each solve.
-class AngleHold : public ceres::SizedCostFunction<1, 1> {
-  public:
-    bool Evaluate(double const *const *p, double *r, double **J) const override {
-        r[0] = w * (p[0][0] - start);
-        if (J && J[0]) J[0][0] = w;
-        return true;
-    }
-    double w = 0, start = 0;
-};
-
 } // namespace
 
 struct poise_ceres_marker_solver {
     MarkerFrame F;
-    double root[6] = {0, 0, 0, 0, 0, 0};
-    double angle[kAngles] = {};
-    bool constant[kAngles] = {};
+    double x[POISE_DOF_COUNT] = {};
     double radius = 0;
-    std::vector<double *> blocks;
-    MarkerCost *cost = nullptr;    // owned by problem
-    AngleHold *hold[kAngles] = {}; // owned by problem
+    MarkerCost *cost = nullptr; // owned by problem
     ceres::Problem problem;
 
     static ceres::Problem::Options problem_options() {
@@ -247,35 +225,25 @@ struct poise_ceres_marker_solver {
     }
     poise_ceres_marker_solver() : problem(problem_options()) {}
 
-    void set_held(int i, bool held) {
-        if (held == constant[i]) return;
-        if (held)
-            problem.SetParameterBlockConstant(&angle[i]);
-        else
-            problem.SetParameterBlockVariable(&angle[i]);
-        constant[i] = held;
-    }
-
     // Gradient of the cost (0.5 |r|^2) with respect to the angles in `which`.
     void angle_gradient(const std::vector<int> &which, double *g) {
-        std::vector<double> r(static_cast<size_t>(cost->num_residuals()));
-        std::vector<double> cols(which.size() * r.size());
-        double *jac[kBlocks] = {};
-        for (size_t k = 0; k < which.size(); k++)
-            jac[1 + which[k]] = cols.data() + k * r.size();
-        cost->Evaluate(blocks.data(), r.data(), jac);
-        for (size_t k = 0; k < which.size(); k++) {
-            const int i = which[k];
+        const size_t nr = static_cast<size_t>(cost->num_residuals());
+        std::vector<double> r(nr), J(nr * POISE_DOF_COUNT);
+        double *jac[1] = {J.data()};
+        const double *params[1] = {x};
+        F.all_columns = true;
+        cost->Evaluate(params, r.data(), jac);
+        F.all_columns = false;
+        for (int i : which) {
             double acc = 0;
-            for (size_t row = 0; row < r.size(); row++)
-                acc += r[row] * jac[1 + i][row];
-            acc += hold[i]->w * hold[i]->w * (angle[i] - hold[i]->start);
+            for (size_t row = 0; row < nr; row++)
+                acc += r[row] * J[row * POISE_DOF_COUNT + 6 + i];
             g[i] = acc;
         }
     }
 
     // The active-set loop of poise_ceres_solve_pose_with_limits on this
-    // problem, holding angles by making their blocks constant.
+    // problem, holding angles by zeroing their columns.
     void solve_with_limits(const ceres::Solver::Options &so, signed char *held,
                            ceres::Solver::Summary *s, int *iterations) {
         *iterations = 0;
@@ -287,10 +255,10 @@ struct poise_ceres_marker_solver {
                 if (held[d]) {
                     double lo, hi;
                     poise_dof_limits(d, &lo, &hi);
-                    angle[i] = held[d] < 0 ? lo : hi;
+                    x[d] = held[d] < 0 ? lo : hi;
                     fixed.push_back(i);
                 }
-                set_held(i, held[d] != 0);
+                F.held[i] = held[d] != 0;
             }
             ceres::Solve(so, &problem, s);
             for (const auto &it : s->iterations)
@@ -301,8 +269,8 @@ struct poise_ceres_marker_solver {
             for (int i = 0; i < kAngles; i++) {
                 double lo, hi;
                 poise_dof_limits(6 + i, &lo, &hi);
-                if (angle[i] < lo) held[6 + i] = -1, changed = true;
-                if (angle[i] > hi) held[6 + i] = 1, changed = true;
+                if (x[6 + i] < lo) held[6 + i] = -1, changed = true;
+                if (x[6 + i] > hi) held[6 + i] = 1, changed = true;
             }
             if (changed) continue;
             if (fixed.empty()) return;
@@ -323,7 +291,7 @@ struct poise_ceres_marker_solver {
         for (int i = 0; i < kAngles; i++) {
             double lo, hi;
             poise_dof_limits(6 + i, &lo, &hi);
-            angle[i] = std::min(hi, std::max(lo, angle[i]));
+            x[6 + i] = std::min(hi, std::max(lo, x[6 + i]));
         }
     }
 };
@@ -352,18 +320,9 @@ extern "C" int poise_ceres_marker_solver_new(const poise_body *body,
             for (int d = poise_joint_first_dof(j);
                  d < poise_joint_first_dof(j) + poise_joint_dof_count(j); d++)
                 F.ancestors[a] |= uint64_t{1} << (d - 6);
-    S->problem.AddParameterBlock(S->root, 6);
-    S->blocks.push_back(S->root);
-    for (int i = 0; i < kAngles; i++) {
-        S->problem.AddParameterBlock(&S->angle[i], 1);
-        S->blocks.push_back(&S->angle[i]);
-    }
+    S->problem.AddParameterBlock(S->x, POISE_DOF_COUNT);
     S->cost = new MarkerCost(&F);
-    S->problem.AddResidualBlock(S->cost, nullptr, S->blocks);
-    for (int i = 0; i < kAngles; i++) {
-        S->hold[i] = new AngleHold;
-        S->problem.AddResidualBlock(S->hold[i], nullptr, &S->angle[i]);
-    }
+    S->problem.AddResidualBlock(S->cost, nullptr, S->x);
     *out = S;
     return 0;
 }
@@ -392,14 +351,11 @@ extern "C" int poise_ceres_marker_solver_solve(poise_ceres_marker_solver *S,
         active += wa > 0;
     }
     if (active < 1) return poise_error_set(err, "marker fit: no marker with a positive weight");
-    double x[POISE_DOF_COUNT];
+    double *x = S->x;
     poise_ceres::pose_to_params(*pose, x, &F.q0);
-    for (int k = 0; k < 6; k++)
-        S->root[k] = x[k];
     for (int i = 0; i < kAngles; i++) {
-        S->angle[i] = x[6 + i];
-        S->hold[i]->start = x[6 + i];
-        S->hold[i]->w = o.angle_damping ? o.angle_damping[i] : o.damping;
+        F.start[i] = x[6 + i];
+        F.w[i] = o.angle_damping ? o.angle_damping[i] : o.damping;
     }
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
@@ -417,10 +373,6 @@ extern "C" int poise_ceres_marker_solver_solve(poise_ceres_marker_solver *S,
     S->solve_with_limits(so, held ? held : held_local, &s, &iterations);
     if (!s.IsSolutionUsable())
         return poise_error_set(err, "marker fit: Ceres failed: %s", s.message.c_str());
-    for (int k = 0; k < 6; k++)
-        x[k] = S->root[k];
-    for (int i = 0; i < kAngles; i++)
-        x[6 + i] = S->angle[i];
     params_to_pose(x, F.q0, pose);
     poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
     if (summary) summary->iterations = iterations;
