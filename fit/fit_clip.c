@@ -366,6 +366,10 @@ static poise_pose predict(const clip_fit *F, const poise_pose *prev2, const pois
  * very different previous sample can end in a wrong basin (bvhio's 2-frame
  * example: 8-29 mm median error depending on rounding, 7.7 with the retry). */
 #define COARSE_RETRY_RMS 0.03
+/* A tracking frame whose RMS marker error (offsets fitted: good frames are at
+ * 1-10 mm) stays above this is solved again from the coarse pose at or before
+ * it, and the better kept. */
+#define TRACK_RETRY_RMS 0.02
 
 static double rms_of(const clip_fit *F, double cost) {
     return sqrt(2.0 * cost / (3.0 * F->n));
@@ -467,8 +471,10 @@ static int calib_solve_frame(void *vctx, int i) {
     calib_ctx *C = vctx;
     clip_fit *F = C->F;
     poise_ceres_options o;
-    solver_options(F, 50, &o);
-    o.cold_start = C->round == 0; /* later rounds start from the last round's pose */
+    /* Later rounds start from the last round's pose, a warm start like a
+     * tracking frame's, with its iteration cap. */
+    solver_options(F, C->round == 0 ? 50 : F->opt->max_iterations, &o);
+    o.cold_start = C->round == 0;
     poise_ceres_summary sum = {0};
     poise_error *err = &C->err[i % 64];
     if (!C->solver[i] && poise_ceres_marker_solver_new(&F->body, F->m, F->n, &C->solver[i], err))
@@ -636,6 +642,24 @@ static int track_chunk(void *ctx, int c) {
         poise_ceres_summary sum = {0};
         rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o, &pose,
                                              held, &sum, &F->chunk_err[c]);
+        while (k + 1 < F->nsamples && F->sample[k + 1] <= f)
+            k++;
+        if (!rc && f > a && rms_of(F, sum.final_cost) > TRACK_RETRY_RMS) {
+            /* Lost (a wrong basin the previous frames led into): solve again
+             * from the coarse pose at or before this frame, keep the better. */
+            poise_pose retry = F->coarse[k];
+            signed char held2[POISE_DOF_COUNT] = {0};
+            poise_ceres_summary sum2 = {0};
+            solver_options(F, 100, &o);
+            o.cold_start = 1;
+            rc = poise_ceres_marker_solver_solve(S, F->off, F->pos + (size_t)f * F->n, NULL, &o,
+                                                 &retry, held2, &sum2, &F->chunk_err[c]);
+            sum.iterations += sum2.iterations;
+            if (!rc && sum2.final_cost < sum.final_cost) {
+                pose = retry;
+                memcpy(held, held2, sizeof held);
+            }
+        }
         if (rc) poise_error_prefix(&F->chunk_err[c], "frame %d", f);
         F->poses[f] = pose;
         F->iters[f] = sum.iterations;

@@ -360,6 +360,10 @@ extern "C" int poise_ceres_marker_solver_solve(poise_ceres_marker_solver *S,
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    // Levenberg-Marquardt already scales its damping by diag(J^T J); Ceres'
+    // extra column scaling changed nothing measurable but cost 3-8% of the
+    // time (ScaleColumns, SquaredColumnNorm on the 117 x 48 Jacobian).
+    so.jacobi_scaling = false;
     // A warm start also starts from the trust region the last solve ended with
     // (a frame like the last is as hard as the last): from 1e8 every solve
     // first spent ~6 rejected steps shrinking it on rigs with directions the
