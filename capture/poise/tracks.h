@@ -7,13 +7,14 @@
  *   # family: tag36h11
  *   # cameras: 2 (cam0 cam1)
  *   # frames: 300
+ *   # fps: 30
  *   frame,camera,tag_id,x0,y0,x1,y1,x2,y2,x3,y3,margin
  *   0,0,12,403.512,220.250,...,87.3
  *
  * frame: 0-based frame index in the video (or image index for stills); camera:
  * 0-based index in the rig's camera order; margin: the detector's decision margin.
  * Lines starting with '#' are comments; "# key: value" comments before the header
- * are metadata (family, cameras, frames), all optional on reading. Extra columns
+ * are metadata (family, cameras, frames, fps), all optional on reading. Extra columns
  * after margin (named in the header, e.g. a truth file's "visible") are ignored. Rows are sorted
  * by (frame, camera, tag_id) when written. */
 #ifndef POISE_TRACKS_H
@@ -42,6 +43,7 @@ typedef struct poise_tracks {
     char family[32]; /* "" = unknown */
     int ncameras;    /* 0 = unknown (reader: 1 + the largest camera index seen) */
     int nframes;     /* 0 = unknown (reader: 1 + the largest frame seen) */
+    double fps;      /* frames per second of the videos; 0 = unknown (stills) */
     char *camera_names[POISE_TRACKS_MAX_CAMERAS]; /* optional, owned (NULL = unnamed) */
 } poise_tracks;
 
