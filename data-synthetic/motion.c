@@ -6,8 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *const kind_names[POISE_MOTION_KIND_COUNT] = {"idle", "reach", "crouch", "step",
-                                                                "turn"};
+static const char *const kind_names[POISE_MOTION_KIND_COUNT] = {"idle", "reach", "crouch",
+                                                                "step", "turn",  "rom"};
 
 const char *poise_motion_kind_name(int kind) {
     return kind >= 0 && kind < POISE_MOTION_KIND_COUNT ? kind_names[kind] : "?";
@@ -27,6 +27,7 @@ void poise_motion_segment_default(poise_motion_segment *seg, int kind) {
     seg->side = POISE_LEFT;
     seg->length = 0.35;
     seg->angle = 60.0 * POISE_DEG;
+    if (kind == POISE_MOTION_ROM) seg->duration = 10.0;
 }
 
 void poise_motion_free(poise_motion *m) {
@@ -76,6 +77,7 @@ typedef struct stance {
 
 typedef struct plan {
     double fx[2], fz[2], fyaw[2], lift[2]; /* foot placement + lift above the floor */
+    double fpitch[2], froll[2];            /* lifted foot: about its X (toes down +), Z */
     double heading;                        /* pelvis yaw */
     double drop;                           /* pelvis lowering from standing, metres */
     double com_x, com_z;                   /* desired COM ground projection */
@@ -258,6 +260,54 @@ static void plan_segment(const poise_motion_segment *g, const stance *s0, double
         add(p, POISE_DOF_CHEST_Y, 0.1 * g->angle * bump(x));
         break;
     }
+    case POISE_MOTION_ROM: {
+        /* The calibration warm-up of a capture session: every joint in turn through
+         * a comfortable range, at rates that differ per DOF so no two move in
+         * lock-step (which would leave their centres and the tags' placements
+         * confounded). Phases of the segment: arms [0, 0.3], trunk, neck and head
+         * [0.3, 0.5], left leg lifted [0.5, 0.75], right leg [0.75, 1]. */
+        double u = clamp01(x / 0.3), wa = A * bump(u);
+        double two_pi = 2 * POISE_PI;
+        for (int k = 0; k < 2; k++) {
+            double sg = k ? -1 : 1, ph = k ? 0.7 : 0; /* mirror Y/Z on the right, offset phase */
+            int sh = k ? POISE_DOF_SHOULDER_R_X : POISE_DOF_SHOULDER_L_X;
+            int el = k ? POISE_DOF_ELBOW_R_X : POISE_DOF_ELBOW_L_X;
+            int wr = k ? POISE_DOF_WRIST_R_X : POISE_DOF_WRIST_L_X;
+            int co = k ? POISE_DOF_COLLAR_R_Y : POISE_DOF_COLLAR_L_Y;
+            add(p, sh, -60 * POISE_DEG * wa * (0.5 - 0.5 * cos(two_pi * 1.0 * u + ph)));
+            add(p, sh + 1, sg * 35 * POISE_DEG * wa * sin(two_pi * 1.5 * u + ph));
+            add(p, sh + 2, sg * 50 * POISE_DEG * wa * (0.5 - 0.5 * cos(two_pi * 2.0 * u + ph)));
+            add(p, el, -80 * POISE_DEG * wa * (0.5 - 0.5 * cos(two_pi * 2.5 * u + ph)));
+            add(p, wr, 45 * POISE_DEG * wa * sin(two_pi * 3.0 * u + ph));
+            add(p, wr + 1, sg * 50 * POISE_DEG * wa * sin(two_pi * 2.0 * u + 0.4 + ph));
+            add(p, wr + 2, sg * 20 * POISE_DEG * wa * sin(two_pi * 3.5 * u + 1.1 + ph));
+            add(p, co, sg * 12 * POISE_DEG * wa * sin(two_pi * 1.0 * u + 0.3 + ph));
+            add(p, co + 1, sg * 15 * POISE_DEG * wa * (0.5 - 0.5 * cos(two_pi * 1.5 * u + ph)));
+        }
+        double v = clamp01((x - 0.3) / 0.2), wt = A * bump(v);
+        add(p, POISE_DOF_ABDOMEN_X, 15 * POISE_DEG * wt * (0.5 - 0.5 * cos(two_pi * 1.0 * v)));
+        add(p, POISE_DOF_ABDOMEN_Z, 8 * POISE_DEG * wt * sin(two_pi * 1.5 * v));
+        add(p, POISE_DOF_CHEST_Y, 18 * POISE_DEG * wt * sin(two_pi * 1.0 * v + 0.5));
+        add(p, POISE_DOF_CHEST_Z, 8 * POISE_DEG * wt * sin(two_pi * 2.0 * v + 0.2));
+        add(p, POISE_DOF_NECK_X, 18 * POISE_DEG * wt * sin(two_pi * 2.0 * v));
+        add(p, POISE_DOF_NECK_Z, 12 * POISE_DEG * wt * sin(two_pi * 1.5 * v + 0.8));
+        add(p, POISE_DOF_HEAD_X, 22 * POISE_DEG * wt * sin(two_pi * 3.0 * v + 0.4));
+        add(p, POISE_DOF_HEAD_Y, 45 * POISE_DEG * wt * sin(two_pi * 1.0 * v + 0.2));
+        add(p, POISE_DOF_HEAD_Z, 15 * POISE_DEG * wt * sin(two_pi * 2.5 * v + 1.3));
+        for (int k = 0; k < 2; k++) {
+            double a0 = k ? 0.75 : 0.5, w = clamp01((x - a0) / 0.25);
+            double sg = k ? -1 : 1, lift = A * bump(clamp01((w - 0.15) / 0.7));
+            /* Weight over the other foot before the lift, back after. */
+            shift_com(p, 1 - k, 0.92 * ease(w / 0.15) * ease((1 - w) / 0.15));
+            p->lift[k] = 0.16 * lift;
+            p->fz[k] += 0.12 * lift * sin(POISE_PI * clamp01((w - 0.15) / 0.7));
+            p->fx[k] += sg * 0.06 * lift * sin(two_pi * clamp01((w - 0.15) / 0.7));
+            p->fyaw[k] += sg * 20 * POISE_DEG * lift * sin(two_pi * 1.5 * w);
+            p->fpitch[k] = POISE_DEG * lift * (8 + 24 * sin(two_pi * 2.0 * w + 0.3));
+            p->froll[k] = sg * 15 * POISE_DEG * lift * sin(two_pi * 2.5 * w + 0.9);
+        }
+        break;
+    }
     default:
         break;
     }
@@ -328,7 +378,9 @@ static void solve_plan(const poise_body *b, const plan *pl, poise_pose *pose) {
     poise_quat Qf[2];
     for (int k = 0; k < 2; k++) {
         A[k] = poise_v3(pl->fx[k], ankle_h + pl->lift[k], pl->fz[k]);
-        Qf[k] = yaw_quat(pl->fyaw[k]);
+        Qf[k] = poise_quat_mul(
+            yaw_quat(pl->fyaw[k]),
+            poise_quat_mul(poise_quat_about(0, pl->fpitch[k]), poise_quat_about(2, pl->froll[k])));
     }
     double rest_y = b->offset[POISE_PELVIS].y;
     pose->root_pos = poise_v3(pl->com_x, rest_y - pl->drop, pl->com_z);

@@ -24,6 +24,11 @@
  *          other foot joins it: the body ends `length` further ahead.
  *   turn   two pivot steps turn the body in place by `angle` (positive = to the
  *          left, counter-clockwise seen from above).
+ *   rom    range of motion, the warm-up a capture session starts with so the
+ *          subject calibration sees every joint move: arms (shoulders, elbows,
+ *          wrists, collars), then trunk, neck and head, then each leg lifted in
+ *          turn (hip, knee, ankle) with the weight over the other foot. Default
+ *          duration 10 s; amplitude scales every range.
  * All functions are pure; poses are in poise_pose form (poise/body.h). */
 #ifndef POISE_MOTION_H
 #define POISE_MOTION_H
@@ -41,23 +46,24 @@ typedef enum poise_motion_kind {
     POISE_MOTION_CROUCH,
     POISE_MOTION_STEP,
     POISE_MOTION_TURN,
+    POISE_MOTION_ROM,
     POISE_MOTION_KIND_COUNT
 } poise_motion_kind;
 
-/* "idle", "reach", "crouch", "step", "turn". */
+/* "idle", "reach", "crouch", "step", "turn", "rom". */
 const char *poise_motion_kind_name(int kind);
 int poise_motion_kind_from_name(const char *name); /* -1 if unknown */
 
 typedef struct poise_motion_segment {
     int kind;         /* poise_motion_kind */
     double duration;  /* seconds, > 0 */
-    double amplitude; /* scale of the movement, 1 = nominal (idle, reach, crouch) */
+    double amplitude; /* scale of the movement, 1 = nominal (idle, reach, crouch, rom) */
     int side;         /* POISE_LEFT or POISE_RIGHT: reaching arm, leading foot */
     double length;    /* step length, metres (step) */
     double angle;     /* turn angle, radians, + = left (turn) */
 } poise_motion_segment;
 
-/* Defaults for a kind: duration 3 s, amplitude 1, side left,
+/* Defaults for a kind: duration 3 s (rom: 10 s), amplitude 1, side left,
  * length 0.35 m, angle 60 deg. */
 void poise_motion_segment_default(poise_motion_segment *seg, int kind);
 

@@ -86,7 +86,7 @@ static int parse_segment(const poise_jdoc *doc, const json_t *o, poise_motion_se
     if (kind < 0)
         return poise_jdoc_fail(doc, poise_jdoc_value_at(doc, o, "type"), err,
                                "unknown motion type '%s' (expected idle, reach, crouch, step, "
-                               "turn or bvh)",
+                               "turn, rom or bvh)",
                                type);
     poise_motion_segment_default(g, kind);
     double angle = g->angle / POISE_DEG;

@@ -12,7 +12,7 @@
 #include "synth.h"
 
 static const char synth_help[] =
-    "usage: poise synth SCENE.json -o DIR [--frames N] [--seed S] [--threads T]\n"
+    "usage: poise synth SCENE.json -o DIR [--frames N] [--fps F] [--seed S] [--threads T]\n"
     "                   [--no-calibration]\n"
     "\n"
     "Renders the scene (body, motion, AprilTags, cameras: docs/synthetic-data.md)\n"
@@ -33,6 +33,8 @@ static const char synth_help[] =
     "options:\n"
     "  -o, --output DIR   output directory (required)\n"
     "  --frames N         frame count (default: the scene's, or its motion's length)\n"
+    "  --fps F            frame rate instead of the scene's (the same motion sampled\n"
+    "                     more or less often; fewer frames render faster)\n"
     "  --seed S           seed for tag placements and noise (default: the scene's)\n"
     "  --threads T        render threads (default 2)\n"
     "  --no-calibration   skip the calibration sequences\n"
@@ -53,6 +55,7 @@ static void progress(void *ctx, const char *stage, int done, int total) {
 
 int cmd_synth(int argc, char **argv) {
     const char *scene_path = NULL, *out = NULL;
+    double fps = 0;
     poise_synth_options opt;
     poise_synth_options_default(&opt);
     for (int i = 1; i < argc; i++) {
@@ -67,6 +70,9 @@ int cmd_synth(int argc, char **argv) {
         } else if (!strcmp(a, "--frames") && i + 1 < argc) {
             if (cli_parse_int("--frames", argv[++i], 1, 1000000, &v)) return 1;
             opt.frames = (int)v;
+        } else if (!strcmp(a, "--fps") && i + 1 < argc) {
+            if (cli_parse_double("synth: --fps", argv[++i], &fps)) return 1;
+            if (!(fps >= 1 && fps <= 1000)) return cli_fail("synth: --fps must be in [1, 1000]");
         } else if (!strcmp(a, "--seed") && i + 1 < argc) {
             if (cli_parse_int("--seed", argv[++i], 0, 2147483647L, &v)) return 1;
             opt.use_seed = 1, opt.seed = (uint64_t)v;
@@ -89,6 +95,7 @@ int cmd_synth(int argc, char **argv) {
     poise_scene scene;
     poise_error err;
     if (poise_scene_load(scene_path, &scene, &err)) return cli_fail_err(&err);
+    if (fps > 0) scene.fps = fps;
     poise_synth_report rep;
     int rc = poise_synth_run(&scene, out, &opt, &rep, &err);
     poise_scene_free(&scene);

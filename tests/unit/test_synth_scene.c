@@ -106,6 +106,7 @@ static void check_motion(int kind) {
     poise_pose prev;
     poise_vec3 heel0[2];
     double drift = 0, limit = 0, jump = 0, com_out = -1;
+    int limit_dof = 0;
     int planted_frames = 0;
     for (int f = 0; f * dt <= T + 1e-9; f++) {
         poise_pose p;
@@ -116,12 +117,12 @@ static void check_motion(int kind) {
             double lo, hi, v = p.angle[d - 6];
             poise_dof_limits(d, &lo, &hi);
             double e = v < lo ? lo - v : v > hi ? v - hi : 0;
-            if (e > limit) limit = e;
+            if (e > limit) limit = e, limit_dof = d;
             if (f > 0 && fabs(v - prev.angle[d - 6]) > jump) jump = fabs(v - prev.angle[d - 6]);
         }
         int both = fk.monitor[0][POISE_MON_HEEL].y < 1e-6 && fk.monitor[1][POISE_MON_HEEL].y < 1e-6;
         if (f == 0) heel0[0] = fk.monitor[0][0], heel0[1] = fk.monitor[1][0];
-        if (kind != POISE_MOTION_STEP && kind != POISE_MOTION_TURN) {
+        if (kind != POISE_MOTION_STEP && kind != POISE_MOTION_TURN && kind != POISE_MOTION_ROM) {
             for (int s = 0; s < 2; s++)
                 drift = fmax(drift, poise_v3_dist(fk.monitor[s][0], heel0[s]));
             planted_frames++;
@@ -142,8 +143,8 @@ static void check_motion(int kind) {
                com_out);
     if (planted_frames)
         CHECK(drift < 1e-6, "%s: planted heels move %.3g m", poise_motion_kind_name(kind), drift);
-    CHECK(limit < 0.5 * POISE_DEG, "%s: joint limit exceeded by %.2f deg",
-          poise_motion_kind_name(kind), limit / POISE_DEG);
+    CHECK(limit < 0.5 * POISE_DEG, "%s: joint limit of %s exceeded by %.2f deg",
+          poise_motion_kind_name(kind), poise_dof_name(limit_dof), limit / POISE_DEG);
     CHECK(jump < 8 * POISE_DEG, "%s: %.2f deg jump between frames", poise_motion_kind_name(kind),
           jump / POISE_DEG);
     CHECK(com_out < 0, "%s: COM leaves the support polygon by %.3f m with both feet down",
