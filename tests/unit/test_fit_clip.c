@@ -11,10 +11,12 @@
  *    (every k-th frame from the start, no coarser than 30 frames/s, so the test
  *    stays fast, also under AddressSanitizer): median mapped-joint error
  *    <= 20 mm and the output has the sampled clip's frame count;
- * 3. speed: frames per second of the whole fit on the longest clips, reported;
+ * 3. speed: frames per second (wall) and CPU time per frame (all threads) of
+ *    the whole fit per clip, reported;
  * 4. bad input: no frames, a map with nothing mappable. */
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "canonical_motion.h"
 #include "check.h"
@@ -145,7 +147,7 @@ static const char *const real_clips[] = {
 
 static void test_real_clips(const char *data) {
     long frames_total = 0;
-    double time_total = 0, worst = 0;
+    double time_total = 0, cpu_total = 0, worst = 0;
     for (size_t i = 0; i < sizeof real_clips / sizeof real_clips[0]; i++) {
         const char *path = check_path(data, real_clips[i]);
         poise_clip clip;
@@ -159,16 +161,20 @@ static void test_real_clips(const char *data) {
         poise_rigmap map;
         poise_rigmap_guess(&clip, &map);
         poise_fit_clip_result res;
+        clock_t c0 = clock();
         int rc = poise_fit_clip(&clip, &map, NULL, &res, &err);
+        double cpu = (double)(clock() - c0) / CLOCKS_PER_SEC;
         CHECK(rc == 0, "%s: %s", real_clips[i], err.message);
         if (!rc) {
             const char *name = strrchr(real_clips[i], '/') + 1;
             check_note("%-48s %-17s %5d of %5d frames (every %2d): median %5.1f mm, max %6.1f mm, "
                        "at our centres "
-                       "%5.1f mm, %4.1f it/frame, %5.0f frames/s (calibration %.0f ms)",
+                       "%5.1f mm, %4.1f it/frame, %5.0f frames/s, CPU %.2f ms/frame (calibration "
+                       "%.0f ms)",
                        name, map.method, res.nframes, source_frames, stride, res.error_median_mm,
                        res.error_max_mm, res.centre_error_median_mm, res.mean_iterations,
-                       res.nframes / res.time_s, 1e3 * res.calibration_time_s);
+                       res.nframes / res.time_s, 1e3 * cpu / res.nframes,
+                       1e3 * res.calibration_time_s);
             CHECK(res.error_median_mm <= 20.0, "%s: median error %.1f mm > 20 mm", name,
                   res.error_median_mm);
             CHECK(res.nframes == clip.nframes, "%s: %d frames out of %d", name, res.nframes,
@@ -176,12 +182,15 @@ static void test_real_clips(const char *data) {
             if (res.error_median_mm > worst) worst = res.error_median_mm;
             frames_total += res.nframes;
             time_total += res.time_s;
+            cpu_total += cpu;
             poise_fit_clip_result_free(&res);
         }
         poise_clip_free(&clip);
     }
-    check_note("all real clips: worst median %.1f mm; %ld frames in %.2f s = %.0f frames/s", worst,
-               frames_total, time_total, frames_total / time_total);
+    check_note("all real clips: worst median %.1f mm; %ld frames in %.2f s = %.0f frames/s, CPU "
+               "%.2f ms/frame (all threads)",
+               worst, frames_total, time_total, frames_total / time_total,
+               1e3 * cpu_total / frames_total);
 }
 
 static void test_bad_input(const char *data) {
