@@ -366,6 +366,11 @@ static poise_pose predict(const clip_fit *F, const poise_pose *prev2, const pois
  * very different previous sample can end in a wrong basin (bvhio's 2-frame
  * example: 8-29 mm median error depending on rounding, 7.7 with the retry). */
 #define COARSE_RETRY_RMS 0.03
+/* Samples of the coarse pass, at most (evenly spaced; 4 frames apart or
+ * closer are warm starts). They seed the calibration (24 of them) and the
+ * chunks; 240 instead cost 5-10% more CPU for the same errors on the 22 clips
+ * of tests/unit/test_fit_clip.c. */
+#define COARSE_MAX_SAMPLES 100
 /* A tracking frame whose RMS marker error (offsets fitted: good frames are at
  * 1-10 mm) stays above this is solved again from the coarse pose at or before
  * it, and the better kept. */
@@ -377,7 +382,7 @@ static double rms_of(const clip_fit *F, double cost) {
 
 /* Coarse pass over sampled frames, markers without offsets. */
 static int coarse_pass(clip_fit *F, poise_error *err) {
-    int stride = (F->nframes + 239) / 240;
+    int stride = (F->nframes + COARSE_MAX_SAMPLES - 1) / COARSE_MAX_SAMPLES;
     if (stride < 1) stride = 1;
     F->nsamples = (F->nframes - 1) / stride + 1;
     F->sample = malloc(sizeof *F->sample * (size_t)F->nsamples);
