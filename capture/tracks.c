@@ -89,8 +89,10 @@ static int parse_meta(poise_tracks *t, char *line, const char *path, long ln, po
     } else if (!strncmp(s, "fps:", 4)) {
         char *end;
         double v = strtod(s + 4, &end);
-        if (end == s + 4 || !(v > 0 && v <= 1000))
-            return poise_error_set(err, "%s:%ld: bad '# fps:' value (expected 0 < fps <= 1000)",
+        if (end == s + 4 || *skip_space(end) || !(v >= 0.1 && v <= 1000))
+            return poise_error_set(err,
+                                   "%s:%ld: bad '# fps:' value (expected one number in [0.1, "
+                                   "1000] frames/s)",
                                    path, ln);
         t->fps = v;
     } else if (!strncmp(s, "cameras:", 8)) {
@@ -289,7 +291,7 @@ int poise_tracks_save(const char *path, const poise_tracks *t, poise_error *err)
         fputc('\n', fp);
     }
     if (t->nframes > 0) fprintf(fp, "# frames: %d\n", t->nframes);
-    if (t->fps > 0) fprintf(fp, "# fps: %.17g\n", t->fps);
+    if (t->fps > 0) fprintf(fp, "# fps: %.10g\n", t->fps);
     fprintf(fp, "%s\n", HEADER);
     for (size_t i = 0; i < t->count; i++) {
         const poise_track_row *r = &sorted[i];

@@ -265,7 +265,9 @@ static void plan_segment(const poise_motion_segment *g, const stance *s0, double
          * a comfortable range, at rates that differ per DOF so no two move in
          * lock-step (which would leave their centres and the tags' placements
          * confounded). Phases of the segment: arms [0, 0.3], trunk, neck and head
-         * [0.3, 0.5], left leg lifted [0.5, 0.75], right leg [0.75, 1]. */
+         * [0.3, 0.5], left leg lifted [0.5, 0.75], right leg [0.75, 1]; it starts
+         * from the neutral stance, with every range easing in (the wrists are
+         * within 0.6 degrees of it for the first 0.1 s of a 10 s segment). */
         double u = clamp01(x / 0.3), wa = A * bump(u);
         double two_pi = 2 * POISE_PI;
         for (int k = 0; k < 2; k++) {

@@ -25,7 +25,8 @@
  *   turn   two pivot steps turn the body in place by `angle` (positive = to the
  *          left, counter-clockwise seen from above).
  *   rom    range of motion, the warm-up a capture session starts with so the
- *          subject calibration sees every joint move: arms (shoulders, elbows,
+ *          subject calibration sees every joint move: from the neutral stance
+ *          (its first 1 % is within 0.6 deg of it), arms (shoulders, elbows,
  *          wrists, collars), then trunk, neck and head, then each leg lifted in
  *          turn (hip, knee, ankle) with the weight over the other foot. Default
  *          duration 10 s; amplitude scales every range.
