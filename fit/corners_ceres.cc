@@ -90,6 +90,28 @@ class SecondDifference : public ceres::SizedCostFunction<POISE_DOF_COUNT, POISE_
     double w_;
 };
 
+// The one split of a rotation no tag can see: twist of the neck against twist of
+// the head (the head joint sits on the neck's twist axis), so when no tag of
+// the layout rides on the neck segment (opt->hold_neck_twist) any share of the
+// head's axial turn can sit in either. It is then held at rest and the head
+// takes the turn, as the atlanto-axial joint (C1-C2)
+// carries most of the head's axial rotation. 20 px per radian: 0.35 px for 1
+// degree, nothing against any angle the corners do see; without it the share
+// wandered to +-42 degrees on studio4 (and angle RMS with it).
+constexpr int kRestDof = POISE_DOF_NECK_Y;
+constexpr double kRestWeightPx = 20.0;
+class RestPrior : public ceres::SizedCostFunction<1, POISE_DOF_COUNT> {
+  public:
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        r[0] = kRestWeightPx * p[0][kRestDof];
+        if (J && J[0]) {
+            std::memset(J[0], 0, sizeof(double) * POISE_DOF_COUNT);
+            J[0][kRestDof] = kRestWeightPx;
+        }
+        return true;
+    }
+};
+
 poise_vec3 quat_log(poise_quat q) {
     if (q.w < 0) q = poise_quat{-q.w, -q.x, -q.y, -q.z};
     double s = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
@@ -163,6 +185,7 @@ extern "C" int poise_ceres_fit_corners(const poise_body *body, const poise_camer
             pred[6 + i] = 2 * prev1->angle[i] - prev2->angle[i];
         problem.AddResidualBlock(new SecondDifference(pred, smooth), nullptr, x);
     }
+    if (o.hold_neck_twist) problem.AddResidualBlock(new RestPrior, nullptr, x);
     if (o.damping > 0) {
         // Corners in pixels: the damping weight is per metre of marker residual;
         // scale it to pixels at ~1000 px per metre.
@@ -187,6 +210,7 @@ extern "C" int poise_ceres_fit_corners(const poise_body *body, const poise_camer
     }
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
+    so.num_threads = 1; // FkCache: one evaluation at a time
     so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     ceres::Solver::Summary s;
     int iterations = 0;
@@ -388,9 +412,12 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
             new BoneCornerCost(&base, &cameras[corners[i].camera], corners[i], q0[f]),
             huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len);
     }
+    const bool rest_prior = o.hold_neck_twist != 0;
     for (int f = 0; f < k; f++) {
         double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
-        if (problem.HasParameterBlock(xf)) poise_ceres::set_angle_bounds(&problem, xf);
+        if (!problem.HasParameterBlock(xf)) continue;
+        poise_ceres::set_angle_bounds(&problem, xf);
+        if (rest_prior) problem.AddResidualBlock(new RestPrior, nullptr, xf);
     }
     // Prior holding each length near its start: the corners leave some splits
     // free (no tag rides on the neck segment, so thorax vs neck length is seen
@@ -414,25 +441,50 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
 
 namespace {
 
+// FK of one calibration frame at the last (pose, lengths) seen, shared by that
+// frame's corner blocks. Keyed on the parameter values, so any evaluation order
+// is right; the solver runs on one thread (num_threads = 1, required) and
+// evaluates a frame's blocks together (Schur elimination groups them by frame),
+// so FK runs about once per frame and evaluation instead of once per corner
+// (studio4: ~170 corners a frame).
+struct SubjectFrameCache {
+    const poise_body *base;
+    poise_quat q0;
+    bool valid = false;
+    double x[POISE_DOF_COUNT], len[kNB];
+    poise_body body;
+    poise_vec3 dir[kNB];
+    poise_pose pose;
+    poise_fk fk;
+    void get(const double *p, const double *l) {
+        if (valid && !std::memcmp(p, x, sizeof x) && !std::memcmp(l, len, sizeof len)) return;
+        std::memcpy(x, p, sizeof x);
+        std::memcpy(len, l, sizeof len);
+        body = *base;
+        for (int i = 0; i < kNB; i++) {
+            poise_vec3 &o = body.offset[kBoneJoint[i]];
+            dir[i] = poise_v3_normalize(o);
+            o = poise_v3_scale(dir[i], l[i]);
+        }
+        params_to_pose(p, q0, &pose);
+        poise_fk_compute(&body, &pose, &fk);
+        valid = true;
+    }
+};
+
 // One corner with the pose, the bone lengths and its tag's placement (rotation
 // vector w on the left of the start rotation qt, translation) as parameters.
 class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB, 6> {
   public:
-    SubjectCornerCost(const poise_body *base, const poise_camera *cam, const poise_ceres_corner &c,
-                      poise_quat q0, poise_quat qt)
-        : base_(base), cam_(cam), c_(c), q0_(q0), qt_(qt) {}
+    SubjectCornerCost(SubjectFrameCache *cache, const poise_camera *cam,
+                      const poise_ceres_corner &c, poise_quat qt)
+        : cache_(cache), cam_(cam), c_(c), qt_(qt) {}
     bool Evaluate(double const *const *p, double *r, double **J) const override {
-        poise_body b = *base_;
-        poise_vec3 dir[kNB];
-        for (int i = 0; i < kNB; i++) {
-            poise_vec3 &o = b.offset[kBoneJoint[i]];
-            dir[i] = poise_v3_normalize(o);
-            o = poise_v3_scale(dir[i], p[1][i]);
-        }
-        poise_pose pose;
-        params_to_pose(p[0], q0_, &pose);
-        poise_fk fk;
-        poise_fk_compute(&b, &pose, &fk);
+        cache_->get(p[0], p[1]);
+        const poise_body &b = cache_->body;
+        const poise_vec3 *dir = cache_->dir;
+        const poise_pose &pose = cache_->pose;
+        const poise_fk &fk = cache_->fk;
         const double *tp = p[2];
         poise_quat qtag = poise_quat_mul(poise_ceres::rotvec_quat(tp), qt_);
         poise_vec3 v = poise_quat_rotate(qtag, c_.local); // corner offset from the tag origin
@@ -492,10 +544,10 @@ class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kN
     }
 
   private:
-    const poise_body *base_;
+    SubjectFrameCache *cache_;
     const poise_camera *cam_;
     poise_ceres_corner c_;
-    poise_quat q0_, qt_;
+    poise_quat qt_;
 };
 
 // prior_px * ((t - t_nominal) / sigma_pos, log(q qnominal^-1) / sigma_rot), with
@@ -523,16 +575,49 @@ class PlacementNominalPrior : public ceres::SizedCostFunction<6, 6> {
     double wp_, wr_;
 };
 
+// A static frame of the neutral stance (the performer stands still in the
+// canonical neutral pose: head level and facing forward, hands in line with the
+// forearms, feet flat on the floor). It fixes what no amount of motion can: the
+// orientation of an end segment (hand, head, foot) against its tags, a gauge
+// along the innermost rotation axis of its joint (any constant offset there is
+// absorbed by the tags' placements), which otherwise only the nominal layout
+// holds (a hand tag 1.5 cm off on the wrist's curve turns 36 degrees). The
+// residuals: wrist and head angles, and each foot's up axis against world up
+// (x, z), weight px per radian. Numeric derivatives: a few frames only.
+struct NeutralPose {
+    NeutralPose(const poise_body *body, poise_quat q0, double w) : body_(body), q0_(q0), w_(w) {}
+    bool operator()(const double *p, double *r) const {
+        const int angles[9] = {POISE_DOF_WRIST_L_X, POISE_DOF_WRIST_L_Y, POISE_DOF_WRIST_L_Z,
+                               POISE_DOF_WRIST_R_X, POISE_DOF_WRIST_R_Y, POISE_DOF_WRIST_R_Z,
+                               POISE_DOF_HEAD_X,    POISE_DOF_HEAD_Y,    POISE_DOF_HEAD_Z};
+        for (int i = 0; i < 9; i++)
+            r[i] = w_ * p[angles[i]];
+        poise_pose pose;
+        params_to_pose(p, q0_, &pose);
+        poise_fk fk;
+        poise_fk_compute(body_, &pose, &fk);
+        const int feet[2] = {POISE_ANKLE_L, POISE_ANKLE_R};
+        for (int k = 0; k < 2; k++) {
+            poise_vec3 up = poise_quat_rotate(fk.joint[feet[k]].rot, poise_vec3{0, 1, 0});
+            r[9 + 2 * k] = w_ * up.x, r[10 + 2 * k] = w_ * up.z;
+        }
+        return true;
+    }
+    const poise_body *body_;
+    poise_quat q0_;
+    double w_;
+};
+constexpr int kNeutralResiduals = 13;
+constexpr double kNeutralWeightPx = 100.0; // 1.7 px per degree
+
 } // namespace
 
-extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camera *cameras,
-                                             const poise_ceres_corner *corners, const int *frame_of,
-                                             const int *tag_of, int n, int k,
-                                             poise_xform *placements, const poise_xform *nominal,
-                                             int ntags, double sigma_pos_m, double sigma_rot_rad,
-                                             double prior_px, double huber_px,
-                                             const poise_ceres_options *opt, poise_pose *poses,
-                                             poise_ceres_summary *summary, poise_error *err) {
+extern "C" int poise_ceres_calibrate_subject(
+    poise_body *body, const poise_camera *cameras, const poise_ceres_corner *corners,
+    const int *frame_of, const int *tag_of, int n, int k, poise_xform *placements,
+    const poise_xform *nominal, int ntags, double sigma_pos_m, double sigma_rot_rad,
+    double prior_px, double huber_px, const unsigned char *neutral, const poise_ceres_options *opt,
+    poise_pose *poses, poise_ceres_summary *summary, poise_error *err) {
     poise_ceres::quiet();
     auto t0 = std::chrono::steady_clock::now();
     if (n < 1 || k < 1 || ntags < 1) return poise_error_set(err, "subject calibration: no corners");
@@ -560,18 +645,30 @@ extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camer
     ceres::Problem problem(po);
     ceres::HuberLoss loss(huber_px);
     poise_body base = *body;
+    std::vector<SubjectFrameCache> cache(k);
+    for (int f = 0; f < k; f++)
+        cache[f].base = &base, cache[f].q0 = q0[f];
     for (int i = 0; i < n; i++) {
         int f = frame_of[i], t = tag_of[i];
         if (f < 0 || f >= k || t < 0 || t >= ntags)
             return poise_error_set(err, "subject calibration: bad frame or tag index");
         problem.AddResidualBlock(
-            new SubjectCornerCost(&base, &cameras[corners[i].camera], corners[i], q0[f], qt[t]),
+            new SubjectCornerCost(&cache[f], &cameras[corners[i].camera], corners[i], qt[t]),
             huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len,
             &tp[static_cast<size_t>(t) * 6]);
     }
+    const bool rest_prior = o.hold_neck_twist != 0;
     for (int f = 0; f < k; f++) {
         double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
-        if (problem.HasParameterBlock(xf)) poise_ceres::set_angle_bounds(&problem, xf);
+        if (!problem.HasParameterBlock(xf)) continue;
+        poise_ceres::set_angle_bounds(&problem, xf);
+        if (rest_prior) problem.AddResidualBlock(new RestPrior, nullptr, xf);
+        if (neutral && neutral[f])
+            problem.AddResidualBlock(
+                new ceres::NumericDiffCostFunction<NeutralPose, ceres::CENTRAL, kNeutralResiduals,
+                                                   POISE_DOF_COUNT>(
+                    new NeutralPose(&base, q0[f], kNeutralWeightPx)),
+                nullptr, xf);
     }
     for (int t = 0; t < ntags; t++) {
         double *q = &tp[static_cast<size_t>(t) * 6];
@@ -594,7 +691,23 @@ extern "C" int poise_ceres_calibrate_subject(poise_body *body, const poise_camer
     add_length_prior(&problem, len, 100.0);
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
-    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    // Schur complement: the frames' poses (no residual joins two frames) are
+    // eliminated frame by frame, leaving a dense system of the 16 lengths and
+    // 6 per tag (172 unknowns on studio4). SPARSE_NORMAL_CHOLESKY on the whole
+    // problem spent ~45 % of the calibration forming and factoring J'J.
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.num_threads = 1; // SubjectFrameCache: one evaluation at a time
+    auto *ordering = new ceres::ParameterBlockOrdering;
+    for (int f = 0; f < k; f++) {
+        double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+        if (problem.HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
+    }
+    ordering->AddElementToGroup(len, 1);
+    for (int t = 0; t < ntags; t++) {
+        double *q = &tp[static_cast<size_t>(t) * 6];
+        if (problem.HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
+    }
+    so.linear_solver_ordering.reset(ordering);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())

@@ -16,12 +16,16 @@
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
-    o->calibration_frames = 20;
+    o->calibration_frames = 120;
+    o->calibration_passes = 2;
     o->calibration_rounds = 3;
     o->fit_placements = 1;
     o->fit_proportions = 1;
     o->huber_px = 2.0;
     o->smoothness = 50.0;
+    o->fps = 30.0;
+    o->neutral_first = 0;
+    o->neutral_end = 0;
     o->min_corners = 12;
     o->max_iterations = 20;
 }
@@ -49,6 +53,8 @@ typedef struct tracks_fit {
     const poise_fit_tracks_options *opt;
     poise_body body;
     poise_ceres_corner *corners; /* scratch, 4 * max detections per frame */
+    int neutral_used;            /* neutral-stance frames in the last calibration */
+    int hold_neck_twist;         /* no layout tag on the neck: poise_ceres_options */
 } tracks_fit;
 
 static int frame_corners(const tracks_fit *T, int f, poise_ceres_corner *out) {
@@ -216,10 +222,12 @@ static int solve_frame(tracks_fit *T, int f, const poise_pose *prev1, const pois
     poise_ceres_options_default(&o);
     o.max_iterations = cold ? 100 : T->opt->max_iterations;
     o.cold_start = cold;
+    o.hold_neck_twist = T->hold_neck_twist;
     o.function_tolerance = 1e-7;
     poise_ceres_summary s;
+    double rate = T->opt->fps > 0 ? T->opt->fps / 30.0 : 1.0;
     if (poise_ceres_fit_corners(&T->body, T->cams, T->corners, n, T->opt->huber_px, prev1, prev2,
-                                T->opt->smoothness, &o, pose, held, &s, err))
+                                T->opt->smoothness * rate * rate, &o, pose, held, &s, err))
         return poise_error_prefix(err, "frame %d", f);
     if (iterations) *iterations += s.iterations;
     return 0;
@@ -240,12 +248,26 @@ static double frame_rms(tracks_fit *T, int f, const poise_pose *pose) {
     return n ? sqrt(ss / n) : INFINITY;
 }
 
+/* Joints whose subtree holds a tag detected in frame f: bit j set. A joint's
+ * angles move only the segments below it, so the others are unobserved in f. */
+_Static_assert(POISE_JOINT_COUNT <= 32, "seen_joints: one bit per joint in an unsigned");
+static unsigned seen_joints(const tracks_fit *T, int f) {
+    unsigned seen = 0;
+    for (long k = T->first[f]; k < T->first[f] + T->count[f]; k++)
+        for (int a = T->tags[T->det_tag[T->order[k]]].joint; a >= 0; a = poise_joint_parent(a))
+            seen |= 1u << a;
+    return seen;
+}
+
 /* One pass over every frame in order. Frames with too few corners are skipped
  * (flagged); the first good frame and the first after a gap of more than 3
- * frames are initialised from their tags (and from the last pose, the better
- * of the two kept). */
-static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *flagged, long *iters,
-                      poise_error *err) {
+ * frames are initialised from their tags, and the last pose and (have_prior)
+ * the frame's pose from an earlier pass compete with that start: the best
+ * reprojection wins. The smoothness prediction holds unobserved joints at the
+ * previous frame instead of extrapolating them (a hand out of view keeps
+ * still rather than swing on). */
+static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
+                      int have_prior, long *iters, poise_error *err) {
     int last = -1, prev_ok = 0;
     signed char held[POISE_DOF_COUNT] = {0};
     for (int f = 0; f < T->nframes; f++) {
@@ -255,23 +277,38 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
         }
         int it = 0;
         if (last < 0 || f - last > 3) {
-            poise_pose a;
+            poise_pose a, prior = poses[f];
             if (init_frame(T, f, &a, err)) return -1;
             memset(held, 0, sizeof held);
             if (solve_frame(T, f, NULL, NULL, 1, &a, held, &it, err)) return -1;
-            if (last >= 0) {
-                poise_pose b = poses[last];
+            double best = frame_rms(T, f, &a);
+            for (int c = 0; c < 2; c++) {
+                if (c == 0 ? last < 0 : !have_prior) continue;
+                poise_pose b = c == 0 ? poses[last] : prior;
                 signed char hb[POISE_DOF_COUNT] = {0};
                 if (solve_frame(T, f, NULL, NULL, 1, &b, hb, &it, err)) return -1;
-                if (frame_rms(T, f, &b) < frame_rms(T, f, &a)) a = b, memcpy(held, hb, sizeof held);
+                double rb = frame_rms(T, f, &b);
+                if (rb < best) best = rb, a = b, memcpy(held, hb, sizeof held);
             }
             poses[f] = a;
             prev_ok = 1;
         } else {
             poses[f] = poses[last];
             int smooth = prev_ok >= 2 && last == f - 1;
-            if (solve_frame(T, f, smooth ? &poses[f - 1] : NULL, smooth ? &poses[f - 2] : NULL, 0,
-                            &poses[f], held, &it, err))
+            poise_pose p2;
+            if (smooth) {
+                /* Zero velocity for the joints nobody sees in f. */
+                unsigned seen = seen_joints(T, f);
+                p2 = poses[f - 2];
+                for (int j = 1; j < POISE_JOINT_COUNT; j++)
+                    if (!(seen >> j & 1))
+                        for (int axis = 0; axis < 3; axis++) {
+                            int d = poise_joint_dof(j, axis);
+                            if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
+                        }
+            }
+            if (solve_frame(T, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0, &poses[f],
+                            held, &it, err))
                 return -1;
             prev_ok = last == f - 1 ? prev_ok + 1 : 1;
         }
@@ -282,7 +319,10 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
 }
 
 /* Frames without a solve: interpolated between the nearest solved frames (root
- * slerp, angles linear), held at the clip's ends. */
+ * slerp, position and angles linear), held at the clip's ends. A cubic through
+ * the motion's velocity at both ends did worse (studio4 at 10 frames/s, three
+ * 10-frame gaps: MPJPE 8.1 vs 7.5 mm, max 258 mm: frame-to-frame noise in the
+ * end velocities, times the gap's length). */
 static void bridge(tracks_fit *T, poise_pose *poses, const unsigned char *flagged) {
     for (int f = 0; f < T->nframes; f++) {
         if (!flagged[f]) continue;
@@ -305,6 +345,52 @@ static void bridge(tracks_fit *T, poise_pose *poses, const unsigned char *flagge
                 p->angle[i] = (1 - u) * poses[a].angle[i] + u * poses[b].angle[i];
         }
     }
+}
+
+/* A joint's angles move only the segments below it, so in a frame where no tag
+ * of its subtree was detected they are unobserved: tracking leaves them to the
+ * smoothness prediction, which extrapolates (a hand unseen for 5 frames at 10
+ * frames/s swung 70 degrees past the truth on studio4). Those runs are replaced
+ * by linear interpolation between the nearest frames that saw the subtree (held
+ * at the clip's ends). Returns the number of (joint, frame) pairs bridged, -1 when out of memory.
+ */
+static long bridge_unseen_joints(tracks_fit *T, poise_pose *poses, const unsigned char *flagged) {
+    unsigned *mask = malloc(sizeof *mask * (size_t)T->nframes);
+    int *prev = malloc(sizeof *prev * (size_t)T->nframes),
+        *next = malloc(sizeof *next * (size_t)T->nframes);
+    long bridged = 0;
+    if (!mask || !prev || !next) {
+        free(mask), free(prev), free(next);
+        return -1;
+    }
+    /* Flagged frames are not solved (their poses are filled later by bridge()),
+     * so they count as unseen here whatever they detected. */
+    for (int f = 0; f < T->nframes; f++)
+        mask[f] = flagged[f] ? 0u : seen_joints(T, f);
+    for (int j = 1; j < POISE_JOINT_COUNT; j++) {
+        if (poise_joint_dof_count(j) < 1) continue;
+        unsigned bit = 1u << j;
+        /* Nearest frame at or before / at or after f that saw the subtree. */
+        for (int f = 0, last = -1; f < T->nframes; f++)
+            prev[f] = (mask[f] & bit) ? (last = f) : last;
+        for (int f = T->nframes - 1, last = -1; f >= 0; f--)
+            next[f] = (mask[f] & bit) ? (last = f) : last;
+        if (prev[T->nframes - 1] < 0) continue; /* never seen: the damping held it */
+        for (int f = 0; f < T->nframes; f++) {
+            if ((mask[f] & bit) || flagged[f]) continue;
+            int a = prev[f], b = next[f];
+            double u = a < 0 ? 1.0 : b < 0 ? 0.0 : (double)(f - a) / (b - a);
+            const poise_pose *pa = &poses[a < 0 ? b : a], *pb = &poses[b < 0 ? a : b];
+            for (int axis = 0; axis < 3; axis++) {
+                int d = poise_joint_dof(j, axis);
+                if (d < 6) continue; /* the joint has no DOF about this axis */
+                poses[f].angle[d - 6] = (1 - u) * pa->angle[d - 6] + u * pb->angle[d - 6];
+            }
+            bridged++;
+        }
+    }
+    free(mask), free(prev), free(next);
+    return bridged;
 }
 
 /* ---- calibration of the tag placements ---- */
@@ -359,10 +445,30 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         good += !flagged[f];
     int k = T->opt->calibration_frames < good ? T->opt->calibration_frames : good;
     if (k < 2) return 0;
-    int *frames = malloc(sizeof *frames * (size_t)k);
-    poise_pose *cp = malloc(sizeof *cp * (size_t)k);
-    if (!frames || !cp) {
-        free(frames), free(cp);
+    /* Up to 3 frames of the neutral stance (spread over its range) join the
+     * spread of the clip's frames. */
+    int n0 = T->opt->neutral_first < 0 ? 0 : T->opt->neutral_first;
+    int n1 = T->opt->neutral_end < T->nframes ? T->opt->neutral_end : T->nframes;
+    int good_neutral = 0, nneutral = 0, neutral_at[3];
+    for (int f = n0; f < n1; f++)
+        good_neutral += !flagged[f];
+    if (T->opt->neutral_end > T->opt->neutral_first && good_neutral == 0)
+        return poise_error_set(err,
+                               "fit: the neutral stance (frames %d..%d): no frame there has %d "
+                               "observed corners",
+                               T->opt->neutral_first, T->opt->neutral_end - 1, T->opt->min_corners);
+    int want = good_neutral < 3 ? good_neutral : 3;
+    for (int f = n0, g = 0; f < n1 && nneutral < want; f++) {
+        if (flagged[f]) continue;
+        int pick = want > 1 ? (int)((double)nneutral * (good_neutral - 1) / (want - 1) + 0.5) : 0;
+        if (g++ == pick) neutral_at[nneutral++] = f;
+    }
+    int kk = k + nneutral;
+    int *frames = malloc(sizeof *frames * (size_t)kk);
+    poise_pose *cp = malloc(sizeof *cp * (size_t)kk);
+    unsigned char *neutral = calloc((size_t)kk, 1);
+    if (!frames || !cp || !neutral) {
+        free(frames), free(cp), free(neutral);
         return poise_error_set(err, "fit: out of memory");
     }
     for (int i = 0, g = 0, f = 0; f < T->nframes && i < k; f++) {
@@ -370,6 +476,22 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         if (g++ == (int)((double)i * (good - 1) / (k - 1) + 0.5))
             frames[i] = f, cp[i] = poses[f], i++;
     }
+    /* A neutral frame the spread already picked is marked there, not added
+     * twice (two pose blocks on the same corners would count them double). */
+    int added = 0;
+    for (int i = 0; i < nneutral; i++) {
+        int at = -1;
+        for (int q = 0; q < k && at < 0; q++)
+            if (frames[q] == neutral_at[i]) at = q;
+        if (at >= 0) {
+            neutral[at] = 1;
+        } else {
+            frames[k + added] = neutral_at[i], cp[k + added] = poses[neutral_at[i]];
+            neutral[k + added++] = 1;
+        }
+    }
+    k += added;
+    T->neutral_used = nneutral;
     int rc = 0;
     long total = 0;
     for (int i = 0; i < k; i++)
@@ -379,11 +501,14 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     if (!all || !frame_of) rc = poise_error_set(err, "fit: out of memory");
     if (!rc && T->opt->fit_placements && T->opt->fit_proportions) {
         /* One problem: poses, lengths and placements, placements held near the
-         * nominal layout (sigma 1.5 cm, 4 deg, against 0.5 px corners: the
-         * size of a hand-placed tag's error, and of studio4's perturbation;
-         * 2 cm / 3 deg gave 15.9 vs 14.0 mm MPJPE on 30 frames, 14.2 vs 9.9 on
-         * the whole motion at 3 frames/s; 30 calibration frames instead of 20
-         * did not help). */
+         * nominal layout (sigma 1.5 cm, 8 deg, against 0.5 px corners: the
+         * size of a hand-placed tag's error; a tag shifted round a limb also
+         * turns with its surface. On studio4 at 10 frames/s with its range of
+         * motion and --neutral: 4 deg gave 1.78 vs 2.31 mm MPJPE at 120
+         * frames, but 60 calibration frames were worse than 120 (2.97 vs
+         * 1.78 mm, the right forearm 1.9 % long), and a single pass landed
+         * in a wrong basin at 90 frames (forearm +9.9 %), which the second
+         * pass, from the first one's poses, left (2.41 mm). */
         int *tag_of = malloc(sizeof *tag_of * (size_t)(total > 0 ? total : 1));
         poise_xform *place = malloc(sizeof *place * (size_t)T->ntags);
         poise_xform *nominal = malloc(sizeof *nominal * (size_t)T->ntags);
@@ -408,16 +533,17 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         if (!rc) {
             poise_ceres_options o;
             poise_ceres_options_default(&o);
-            o.max_iterations = 50;
+            o.max_iterations = 200; /* studio4 converges in 40-70 */
+            o.hold_neck_twist = T->hold_neck_twist;
             o.function_tolerance = 1e-8;
             rc = poise_ceres_calibrate_subject(&T->body, T->cams, all, frame_of, tag_of, n, k,
-                                               place, nominal, T->ntags, 0.015, 4 * POISE_DEG, 0.5,
-                                               T->opt->huber_px, &o, cp, NULL, err);
+                                               place, nominal, T->ntags, 0.015, 8 * POISE_DEG, 0.5,
+                                               T->opt->huber_px, neutral, &o, cp, NULL, err);
         }
         for (int t = 0; t < T->ntags && !rc; t++)
             T->tags[t].pose = place[t];
         free(tag_of), free(place), free(nominal);
-        free(frames), free(cp), free(all), free(frame_of);
+        free(frames), free(cp), free(neutral), free(all), free(frame_of);
         return rc;
     }
     for (int r = 0; r < T->opt->calibration_rounds && !rc; r++) {
@@ -437,6 +563,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             poise_ceres_options_default(&o);
             o.max_iterations = 30;
             o.function_tolerance = 1e-7;
+            o.hold_neck_twist = T->hold_neck_twist;
             rc = poise_ceres_calibrate_bones(&T->body, T->cams, all, frame_of, n, k,
                                              T->opt->huber_px, &o, cp, NULL, err);
         }
@@ -445,7 +572,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             rc = solve_frame(T, frames[i], NULL, NULL, 0, &cp[i], held, NULL, err);
         }
     }
-    free(frames), free(cp), free(all), free(frame_of);
+    free(frames), free(cp), free(neutral), free(all), free(frame_of);
     return rc;
 }
 
@@ -552,6 +679,15 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     else
         poise_fit_tracks_options_default(&opt);
     if (nframes < 1) return poise_error_set(err, "fit: no frames");
+    if (!(opt.fps >= 0.1 && opt.fps <= 1000))
+        return poise_error_set(err, "fit: frame rate %g outside [0.1, 1000] frames/s", opt.fps);
+    if (opt.neutral_end > opt.neutral_first &&
+        (opt.neutral_first < 0 || opt.neutral_first >= nframes))
+        return poise_error_set(err, "fit: the neutral stance starts at frame %d, outside 0..%d",
+                               opt.neutral_first, nframes - 1);
+    if (opt.neutral_end > opt.neutral_first && !(opt.fit_placements && opt.fit_proportions))
+        return poise_error_set(err, "fit: the neutral stance needs the joint calibration of "
+                                    "placements and proportions (both on)");
     tracks_fit T;
     memset(&T, 0, sizeof T);
     T.det = det, T.cams = cameras, T.ncam = ncameras, T.ntags = ntags, T.nframes = nframes;
@@ -571,6 +707,9 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     }
     if (ntags > 0) memcpy(T.tags, tags, sizeof *T.tags * (size_t)ntags);
     if (validate(&T, ndet, err)) goto done;
+    T.hold_neck_twist = 1;
+    for (int t = 0; t < ntags; t++)
+        if (tags[t].joint == POISE_NECK) T.hold_neck_twist = 0;
     if (poise_body_init(&T.body, opt.height, err)) goto done;
     /* Detections by frame (counting sort, stable). */
     long maxc = 0;
@@ -606,12 +745,21 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     long iters = 0;
     if (opt.fit_placements || opt.fit_proportions) {
         double tc = fit_now_s();
-        if (track_pass(&T, poses, flagged, &iters, err)) goto done;
-        if (calibrate(&T, poses, flagged, err)) goto done;
+        for (int r = 0; r < (opt.calibration_passes > 1 ? opt.calibration_passes : 1); r++) {
+            if (track_pass(&T, poses, flagged, r > 0, &iters, err)) goto done;
+            if (calibrate(&T, poses, flagged, err)) goto done;
+        }
         res->calibration_time_s = fit_now_s() - tc;
+        res->neutral_frames_used = T.neutral_used;
         iters = 0;
     }
-    if (track_pass(&T, poses, flagged, &iters, err)) goto done;
+    if (track_pass(&T, poses, flagged, opt.fit_placements || opt.fit_proportions, &iters, err))
+        goto done;
+    res->bridged_joint_frames = bridge_unseen_joints(&T, poses, flagged);
+    if (res->bridged_joint_frames < 0) {
+        poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
     bridge(&T, poses, flagged);
     if (measure(&T, poses, flagged, res, err)) goto done;
     res->body = T.body;

@@ -53,8 +53,17 @@ static const char fit_help[] =
     "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement\n"
     "  --no-placements       keep the layout's nominal tag placements\n"
     "  --no-proportions      keep the height-scaled default bone lengths\n"
-    "  --fps F               frame rate of the tracked videos (default 30): the\n"
-    "                        output's frame time\n"
+    "  --neutral A:B         frames A..B (0-based, inclusive) show the static\n"
+    "                        trial: the performer stands still in the neutral\n"
+    "                        pose (head level and forward, hands in line with the\n"
+    "                        forearms, feet flat). It fixes how the hands, head\n"
+    "                        and feet sit against their tags, which no motion\n"
+    "                        shows; without it the nominal layout decides. A\n"
+    "                        single frame: --neutral A\n"
+    "  --fps F               frame rate of the tracked videos: the output's frame\n"
+    "                        time and the smoothness' time scale (default: the\n"
+    "                        tracks file's '# fps:', which poise track writes from\n"
+    "                        the videos; else 30)\n"
     "  -o, --output FILE     the fitted clip (canonical rig; written atomically)\n"
     "  --report R.json       machine-readable report (written atomically). --clip:\n"
     "                        frames, joint_error_median_mm, joint_error_max_mm,\n"
@@ -63,6 +72,8 @@ static const char fit_help[] =
     "                        canonical name), marker_offsets_mm, map, body,\n"
     "                        calibration. --tracks: frames, reprojection_rms_px,\n"
     "                        per_camera_rms_px, per_tag_rms_px, flagged_frames,\n"
+    "                        bridged_joint_frames (a joint whose tags were all\n"
+    "                        unseen, interpolated),\n"
     "                        body, placements, iterations, time_s\n"
     "  --threads N           worker threads (default 2)\n"
     "  -h, --help            this text\n"
@@ -79,6 +90,7 @@ typedef struct fit_args {
     int unit; /* -1: detect */
     long threads;
     int no_offsets, no_placements, no_proportions;
+    int neutral_first, neutral_last; /* --neutral A:B, inclusive; last < first: none */
     double fps;
 } fit_args;
 
@@ -86,7 +98,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
     memset(a, 0, sizeof *a);
     a->unit = -1;
     a->threads = 2;
-    a->fps = 30;
+    a->fps = 0; /* from the tracks file, else 30 */
+    a->neutral_first = 0, a->neutral_last = -1;
     *done = 0;
     for (int i = 1; i < argc; i++) {
         const char *s = argv[i];
@@ -119,7 +132,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             slot = &a->rig;
         else if (!strcmp(s, "--layout"))
             slot = &a->layout;
-        else if (strcmp(s, "--unit") && strcmp(s, "--threads") && strcmp(s, "--fps"))
+        else if (strcmp(s, "--unit") && strcmp(s, "--threads") && strcmp(s, "--fps") &&
+                 strcmp(s, "--neutral"))
             return cli_fail("fit: unknown option '%s' (poise fit --help)", s);
         if (i + 1 >= argc) return cli_fail("fit: %s needs a value (poise fit --help)", s);
         const char *v = argv[++i];
@@ -132,7 +146,21 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             a->unit = (int)u;
         } else if (!strcmp(s, "--fps")) {
             if (cli_parse_double("fit: --fps", v, &a->fps)) return -1;
-            if (!(a->fps > 0 && a->fps <= 1000)) return cli_fail("fit: --fps must be in (0, 1000]");
+            if (!(a->fps >= 0.1 && a->fps <= 1000))
+                return cli_fail("fit: --fps must be in [0.1, 1000] frames/s, not %s", v);
+        } else if (!strcmp(s, "--neutral")) {
+            char *end;
+            long first = strtol(v, &end, 10), last = first;
+            if (end != v && *end == ':') {
+                const char *w = end + 1;
+                last = strtol(w, &end, 10);
+                if (end == w) end = (char *)"x";
+            }
+            if (end == v || *end || first < 0 || last < first || last > 10000000)
+                return cli_fail("fit: --neutral wants frames A:B (0-based, inclusive, A <= B), "
+                                "not '%s'",
+                                v);
+            a->neutral_first = (int)first, a->neutral_last = (int)last;
         } else if (cli_parse_int("fit: --threads", v, 1, 64, &a->threads)) {
             return -1;
         }
@@ -144,6 +172,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
         return cli_fail("fit: --tracks needs --rig RIG.json and --layout LAYOUT.json");
     if (a->clip && (a->rig || a->layout))
         return cli_fail("fit: --rig and --layout go with --tracks, not --clip");
+    if (a->clip && a->neutral_last >= a->neutral_first)
+        return cli_fail("fit: --neutral goes with --tracks, not --clip");
     if (!a->out) return cli_fail("fit: missing -o OUTPUT.bvh (poise fit --help)");
     return 0;
 }
@@ -318,6 +348,8 @@ static int write_tracks_report(const fit_args *a, const poise_rig *rig,
         if (r->flagged[f]) json_array_append_new(fl, json_integer(f));
     json_object_set_new(o, "flagged_frames", fl);
     json_object_set_new(o, "flagged_count", json_integer(r->nflagged));
+    json_object_set_new(o, "bridged_joint_frames", json_integer(r->bridged_joint_frames));
+    json_object_set_new(o, "neutral_frames_used", json_integer(r->neutral_frames_used));
     json_object_set_new(o, "body", fit_body_json(&r->body));
     json_object_set_new(o, "placements", pl);
     json_object_set_new(o, "mean_iterations", json_real(r->mean_iterations));
@@ -377,13 +409,15 @@ static int fit_tracks_main(const fit_args *a) {
     poise_fit_tracks_options_default(&opt);
     opt.fit_placements = !a->no_placements;
     opt.fit_proportions = !a->no_proportions;
+    double fps = a->fps > 0 ? a->fps : tracks.fps > 0 ? tracks.fps : 30;
+    opt.fps = fps;
+    opt.neutral_first = a->neutral_first, opt.neutral_end = a->neutral_last + 1;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
         cli_fail("%s: %s", a->tracks, err.message);
         goto done;
     }
-    if (poise_canonical_clip_from_poses(&res.body, res.poses, res.nframes, 1.0 / a->fps, &out,
-                                        &err) ||
+    if (poise_canonical_clip_from_poses(&res.body, res.poses, res.nframes, 1.0 / fps, &out, &err) ||
         poise_bvh_write(a->out, &out, NULL, &err) ||
         (a->report && write_tracks_report(a, &rig, &res, tags, &err))) {
         cli_fail_err(&err);

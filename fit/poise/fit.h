@@ -183,11 +183,18 @@ typedef struct poise_fit_tracks_options {
     /* Starting standing height, metres (default 1.70); the calibration scales
      * the body from there. */
     double height;
-    /* Frames for subject calibration (default 20), spread over the frames with
-     * enough observations. */
+    /* Frames for subject calibration (default 120), spread over the frames with
+     * enough observations (all of them when fewer). Cost grows about linearly
+     * (studio4: ~12 s CPU per pass at 120). Too few leave weakly seen lengths
+     * to the priors: 60 frames left the right forearm 1.9 % long there. */
     int calibration_frames;
-    /* Alternation rounds of the calibration (tag placements, then bone lengths
-     * with the poses, then the poses again). Default 3. */
+    /* Passes of (track every frame, calibrate): the second starts from poses
+     * tracked with the first pass's subject, which leaves a wrong basin the
+     * nominal layout's poses can start in (default 2; below 1 counts as 1). */
+    int calibration_passes;
+    /* Alternation rounds of the calibration when only one of fit_placements
+     * and fit_proportions is set (tag placements, then bone lengths with the
+     * poses, then the poses again). Default 3. */
     int calibration_rounds;
     /* 1 (default): fit each tag's placement on its segment (6 DOF, from the
      * nominal layout). */
@@ -202,8 +209,23 @@ typedef struct poise_fit_tracks_options {
      * count linearly (a bad detection cannot drag the body). */
     double huber_px;
     /* Weight of the second-difference smoothness prior, pixels of residual per
-     * (metre or radian) of x_f - 2 x_{f-1} + x_{f-2} (default 50). 0 disables. */
+     * (metre or radian) of x_f - 2 x_{f-1} + x_{f-2} at 30 frames/s (default
+     * 50). 0 disables. It acts on acceleration: at another frame rate the weight
+     * applied is smoothness * (fps / 30)^2, so the same motion costs the same. */
     double smoothness;
+    /* Frame rate of the tracked videos, frames per second, in [0.1, 1000]
+     * (default 30). */
+    double fps;
+    /* Frames [neutral_first, neutral_end) show the performer standing still in
+     * the canonical neutral pose (head level and facing forward, hands in line
+     * with the forearms, feet flat on the floor): the static trial of a capture
+     * session. Up to 3 of them join the subject calibration with that pose as a
+     * prior, which fixes how the hands, head and feet sit against their tags
+     * (no motion shows it: a constant turn at the wrist is absorbed by the hand
+     * tag's placement). Default 0, 0: none (the nominal layout decides). A
+     * range outside the clip, one where no frame has min_corners, or one given
+     * without both fit_placements and fit_proportions is an error. */
+    int neutral_first, neutral_end;
     /* A frame with fewer observed corners than this is not solved: it is
      * interpolated from its neighbours and flagged (default 12, three tags). */
     int min_corners;
@@ -226,6 +248,10 @@ typedef struct poise_fit_tracks_result {
     poise_pose *poses;      /* nframes (owned) */
     unsigned char *flagged; /* nframes: 1 = too few observations, interpolated (owned) */
     int nflagged;
+    /* (joint, frame) pairs whose angles were interpolated because no tag below
+     * the joint was detected in that frame (a hand out of view). */
+    long bridged_joint_frames;
+    int neutral_frames_used; /* neutral-stance frames in the subject calibration */
     int ntags;
     poise_fit_tag *tags; /* fitted placements, layout order (owned) */
     double *tag_rms_px;  /* ntags: reprojection RMS per tag (NaN if never seen) (owned) */

@@ -67,6 +67,11 @@ typedef struct poise_ceres_options {
      * one frame away; the region starts wide open (1e8), i.e. Gauss-Newton steps
      * from the first iteration, which saves 2-4 iterations per frame. */
     int cold_start;
+    /* Corner fits and the subject calibration: 1 holds the neck's twist at rest
+     * (20 px per radian; the head takes the turn). Set it when no tag of the
+     * layout rides on the neck segment: then the split of the head's axial turn
+     * between neck and head is seen by nothing. Default 0. */
+    int hold_neck_twist;
 } poise_ceres_options;
 
 void poise_ceres_options_default(poise_ceres_options *opt);
@@ -170,14 +175,21 @@ int poise_ceres_calibrate_bones(poise_body *body, const struct poise_camera *cam
  * corners[i].local is the corner in its TAG's frame (not the joint's);
  * corners[i].joint the tag's joint; tag_of[i] in [0, ntags); frame_of[i] in [0,
  * k). placements[ntags] in/out, poses[k] in/out (limits as Ceres bounds), *body
- * in/out. Sparse (SPARSE_NORMAL_CHOLESKY). 0 on success. */
+ * in/out. neutral (k flags, may be NULL): frames where the performer stands
+ * still in the canonical neutral pose (head level and forward, hands in line
+ * with the forearms, feet flat): their wrist and head angles and their feet's
+ * tilt get a prior to zero (100 px per radian), which fixes the orientation of
+ * the end segments against their tags (a gauge no motion resolves).
+ * opt->hold_neck_twist as in poise_ceres_fit_corners. Solved by DENSE_SCHUR
+ * (the frames' poses eliminated). 0 on success. */
 int poise_ceres_calibrate_subject(poise_body *body, const struct poise_camera *cameras,
                                   const poise_ceres_corner *corners, const int *frame_of,
                                   const int *tag_of, int n, int k, poise_xform *placements,
                                   const poise_xform *nominal, int ntags, double sigma_pos_m,
                                   double sigma_rot_rad, double prior_px, double huber_px,
-                                  const poise_ceres_options *opt, poise_pose *poses,
-                                  poise_ceres_summary *summary, poise_error *err);
+                                  const unsigned char *neutral, const poise_ceres_options *opt,
+                                  poise_pose *poses, poise_ceres_summary *summary,
+                                  poise_error *err);
 
 /* Tag placement: the rigid transform P (tag frame -> joint frame) minimising
  * sum huber(|project(cam, X_joint * P * c) - px|^2) over observations: for each i,

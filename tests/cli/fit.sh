@@ -10,13 +10,12 @@
 # - bad input gives one line "poise: error: ..." and no output file: a clip with
 #   nothing mappable, an unknown preset, missing -o, eval of clips with different
 #   frame counts, eval of a non-canonical clip, both --clip and --tracks;
-# - tracks: synth studio4 (24 frames; the synth renders ~3 camera-frames/s) -> poise track -> poise fit --tracks with
-#   only what a user has (videos, rig, nominal layout): report keys, frame count,
-#   MPJPE against truth.bvh printed and bounded (<= 16 mm, measured 13.7; the
-#   issue's 5 mm is NOT reached yet, see docs/fitting.md), the twist-free segment
-#   direction RMS printed next to the joint-angle RMS; 30% of detections dropped plus a 10-frame
-#   gap: the gap's frames are flagged and bridged, MPJPE printed; bad tracks
-#   (unknown tag, unknown camera, no detection, an inconsistent rig) fail clearly.
+# - tracks: synth studio4 (24 frames of its range of motion) -> poise track ->
+#   poise fit --tracks with only what a user has (videos, rig, nominal layout):
+#   report keys, frame count, the frame time taken from the track file's fps,
+#   a loose MPJPE bound (the accuracy checks on the whole capture are
+#   cli.fit_studio4's); bad tracks (unknown tag, unknown camera, no detection, an
+#   inconsistent rig, a bad '# fps:') and bad --neutral ranges fail clearly.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_cli
 
 frames_of() { awk -F: '/^Frames/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
@@ -117,6 +116,7 @@ EOF
 expect_error "nothing mappable" "nothing to fit" "$POISE" fit --clip "$T/nothing.bvh" -o "$T/bad.bvh"
 expect_error "unknown preset" "preset\|map" "$POISE" fit --clip "$WALK" --map no-such-preset -o "$T/bad.bvh"
 expect_error "missing -o" "-o" "$POISE" fit --clip "$WALK"
+expect_error "neutral with --clip" "neutral" "$POISE" fit --clip "$WALK" --neutral 0:2 -o "$T/bad.bvh"
 expect_error "clip and tracks" "either" "$POISE" fit --clip "$WALK" --tracks x.csv -o "$T/bad.bvh"
 expect_error "missing source" "no-such.bvh" "$POISE" fit --clip "$T/no-such.bvh" -o "$T/bad.bvh"
 "$POISE" convert "$A" --frames 0:9 -o "$T/short.bvh" 2>/dev/null
@@ -141,44 +141,18 @@ for k in ("frames", "reprojection_rms_px", "flagged_frames", "time_s", "per_came
           "per_tag_rms_px", "placements", "body"):
     assert k in r, k
 assert r["frames"] == 24, r["frames"]
-print("studio4 (24 frames): MPJPE %.1f mm, angle RMS %.2f deg (segment directions %.2f deg), "
-      "reprojection RMS %.3f px, %d flagged, %.0f frames/s"
+assert "bridged_joint_frames" in r
+print("studio4 (24 frames of the range of motion): MPJPE %.1f mm, angle RMS %.2f deg (segment "
+      "directions %.2f deg), reprojection RMS %.3f px, %d flagged, %.0f frames/s"
       % (e["mpjpe_mm"], e["angle_rms_deg"], e["segment_dir_rms_deg"], r["reprojection_rms_px"],
          len(r["flagged_frames"]), r["frames"] / r["time_s"]))
-assert e["mpjpe_mm"] <= 16.0, e["mpjpe_mm"]
+assert e["mpjpe_mm"] <= 30.0, e["mpjpe_mm"]
 assert r["reprojection_rms_px"] < 2.0, r["reprojection_rms_px"]
 EOF
+        [ "$(frame_time_of "$S/fit.bvh")" = "$(frame_time_of "$S/truth.bvh")" ] && ok ||
+            fail "frame time $(frame_time_of "$S/fit.bvh") is not the videos' $(frame_time_of "$S/truth.bvh")"
     else
         fail "fit --tracks: $(cat "$T/fitt.err")"
-    fi
-    # 30% of the detections dropped at random (seeded) and frames 10..19 removed.
-    $PY - "$S/tracks.csv" "$S/dropped.csv" <<'EOF'
-import random, sys
-random.seed(3)
-out = open(sys.argv[2], "w")
-for line in open(sys.argv[1]):
-    if line.startswith("#") or line.startswith("frame"):
-        out.write(line)
-        continue
-    f = int(line.split(",")[0])
-    if 10 <= f <= 19 or random.random() < 0.3:
-        continue
-    out.write(line)
-EOF
-    if "$POISE" fit --tracks "$S/dropped.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-        -o "$S/fitd.bvh" --report "$S/fitd.json" 2>"$T/fitd.err" &&
-        "$POISE" eval "$S/truth.bvh" "$S/fitd.bvh" --json >"$S/evald.json"; then
-        $PY - "$S/fitd.json" "$S/evald.json" "$S/eval.json" <<'EOF' && ok || fail "dropped detections"
-import json, sys
-r, e, base = (json.load(open(p)) for p in sys.argv[1:4])
-flagged = set(r["flagged_frames"])
-assert set(range(10, 20)) <= flagged, sorted(flagged)
-print("30%% dropped + 10-frame gap: MPJPE %.1f mm (full tracks %.1f mm), %d frames flagged"
-      % (e["mpjpe_mm"], base["mpjpe_mm"], len(flagged)))
-assert e["mpjpe_mm"] <= 100.0, e["mpjpe_mm"]
-EOF
-    else
-        fail "fit of dropped tracks: $(cat "$T/fitd.err")"
     fi
     # Bad tracks.
     head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),([0-9]+),[0-9]+,/\1,\2,999,/' >"$T/badtag.csv"
@@ -187,6 +161,15 @@ EOF
     head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),[0-9]+,/\1,7,/' >"$T/badcam.csv"
     expect_error "unknown camera" "camera" "$POISE" fit --tracks "$T/badcam.csv" --rig "$S/rig.json" \
         --layout "$S/layout.json" -o "$T/bad.bvh"
+    expect_error "neutral stance past the end" "neutral" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" --neutral 500:510 -o "$T/bad.bvh"
+    expect_error "neutral range backwards" "neutral" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" --neutral 3:1 -o "$T/bad.bvh"
+    expect_error "neutral with --no-placements" "neutral" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" --neutral 0:1 --no-placements -o "$T/bad.bvh"
+    sed 's/^# frames: .*/&\n# fps: 0/' "$S/tracks.csv" >"$T/badfps.csv"
+    expect_error "tracks with '# fps: 0'" "fps" "$POISE" fit --tracks "$T/badfps.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" -o "$T/bad.bvh"
     grep -E '^(#|frame)' "$S/tracks.csv" >"$T/empty.csv"
     expect_error "empty tracks" "no detection" "$POISE" fit --tracks "$T/empty.csv" --rig "$S/rig.json" \
         --layout "$S/layout.json" -o "$T/bad.bvh"
