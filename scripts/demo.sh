@@ -8,14 +8,21 @@
 #
 #   scripts/demo.sh [OUT_DIR]
 #
-# Environment: POISE_DEMO_FRAMES (default 240 = 8 s of the studio4 motion),
-# POISE_BUILD_DIR (default build), POISE_SKIP_SETUP=1 to skip the set-up.
+# The capture is studio4's whole 23.5 s (a 10 s range of motion, then idle,
+# reach, crouch, step and turn) rendered at 10 frames/s: 236 frames. Its first
+# frames are the neutral stance, which the fit is told (--neutral 0:1).
+#
+# Environment: POISE_DEMO_FPS (default 10), POISE_DEMO_FRAMES (default: the
+# whole motion), POISE_BUILD_DIR (default build), POISE_SKIP_SETUP=1 to skip
+# the set-up.
 set -euo pipefail
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${POISE_BUILD_DIR:-build}"
 case "$build" in /*) ;; *) build="$src/$build" ;; esac
 out="${1:-$src/out/demo}"
-frames="${POISE_DEMO_FRAMES:-240}"
+fps="${POISE_DEMO_FPS:-10}"
+frames_opt=()
+[ -n "${POISE_DEMO_FRAMES:-}" ] && frames_opt=(--frames "$POISE_DEMO_FRAMES")
 
 [ "${POISE_SKIP_SETUP:-0}" = 1 ] || "$src/scripts/setup.sh"
 poise="$build/tools/poise"
@@ -35,11 +42,12 @@ stage() {
 }
 
 cap="$out/capture"
-stage render synth "$src/data-synthetic/scenes/studio4.json" -o "$cap" --frames "$frames" --no-calibration
+stage render synth "$src/data-synthetic/scenes/studio4.json" -o "$cap" --fps "$fps" \
+    "${frames_opt[@]}" --no-calibration
 stage track track --rig "$cap/rig.json" "$cap"/cam0.avi "$cap"/cam1.avi "$cap"/cam2.avi "$cap"/cam3.avi \
-    -o "$out/tracks.csv" --report "$out/track_report.json"
+    --decimate 1 -o "$out/tracks.csv" --report "$out/track_report.json"
 stage fit fit --tracks "$out/tracks.csv" --rig "$cap/rig.json" --layout "$cap/layout.json" \
-    -o "$out/fitted.bvh" --report "$out/fit_report.json"
+    --neutral 0:1 -o "$out/fitted.bvh" --report "$out/fit_report.json"
 stage eval eval "$cap/truth.bvh" "$out/fitted.bvh" --json >"$out/eval.json"
 stage restyle-tired restyle "$out/fitted.bvh" --set posture --intensity -0.8 \
     -o "$out/tired.bvh" --report "$out/tired_report.json"
@@ -56,11 +64,12 @@ json() {
     awk -v v="${v:-nan}" -v f="$3" 'BEGIN { printf f, v }'
 }
 {
-    echo "poise demo: studio4 synthetic capture, $frames frames, 4 cameras"
+    echo "poise demo: studio4 synthetic capture, $(json "$out/fit_report.json" frames %d) frames at $fps frames/s, 4 cameras"
     echo
     echo "accuracy against the synthetic truth (poise eval):"
     printf '  MPJPE                %s mm\n' "$(json "$out/eval.json" mpjpe_mm %.1f)"
     printf '  joint-angle RMS      %s deg\n' "$(json "$out/eval.json" angle_rms_deg %.2f)"
+    printf '  segment directions   %s deg RMS\n' "$(json "$out/eval.json" segment_dir_rms_deg %.2f)"
     printf '  reprojection RMS     %s px\n' "$(json "$out/fit_report.json" reprojection_rms_px %.2f)"
     echo "restyles (poise restyle reports):"
     for s in tired recoil; do
