@@ -8,14 +8,14 @@
 # Checked against the synthetic truth:
 #   - MPJPE <= 5 mm (over the 19 joints and 5 end sites);
 #   - segment directions RMS <= 1.5 deg; joint-angle RMS printed and bounded at
-#     2.5 deg (the 1.5 deg is not reached: measured 1.8, the wrists and
+#     2.5 deg (the 1.5 deg is not reached: measured 1.9, the wrists and
 #     the spine split; docs/fitting.md);
 #   - every fitted tag placement: median <= 3 mm from placements_true.json, max
 #     printed and bounded at 6 mm;
 #   - every calibrated bone length within 1 % of truth.bvh's;
 #   - 30 % of the detections dropped at random plus three 10-frame gaps: the gaps
 #     are flagged and bridged; MPJPE printed and bounded at 15 mm. The issue's
-#     "grows by at most 50 %" is NOT met: measured 12.9 mm (+700 %): a 10-frame
+#     "grows by at most 50 %" is NOT met: measured 12.9 mm (+750 %): a 10-frame
 #     gap is a whole second here, and with 30 % fewer corners the right
 #     clavicle calibrates 10-17 % long (docs/fitting.md).
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
