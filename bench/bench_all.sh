@@ -5,7 +5,8 @@
 # (see its header comment); a program that is not built shows "n/a", one that
 # fails "failed" (its output is kept in WORK_DIR/<program>.log). Inputs: the CMU
 # 131_01 clip from DATA_DIR for fit and restyle, a 30-frame studio4 capture made
-# with POISE_BIN synth for track. Threads = nproc.
+# with POISE_BIN synth for track, the whole studio4 capture at 10 frames/s for
+# fit --tracks (bench/fit_tracks_studio4.sh). Threads = nproc.
 set -u
 bench=$1 poise=$2 data=$3 work=$4
 mkdir -p "$work"
@@ -59,6 +60,16 @@ row "render, 1280x720 2x supersampling" "$(fig $s "$(sed -n 's/.*: \([0-9.]*\) c
 
 run bench_synth "$(dirname "$0")/../data-synthetic/scenes/studio4.json" 30 "$work/synth-out"; s=$?
 row "synth, studio4 (render + encode)" "$(fig $s "$(sed -n 's/.*: \([0-9.]*\) camera-frames\/s.*/\1/p' "$work/bench_synth.log" 2>/dev/null)")" "camera-frames/s"
+
+# fit --tracks on the whole studio4 capture at 10 frames/s (236 frames; the
+# capture is made once into $work and kept).
+if "$(dirname "$0")/fit_tracks_studio4.sh" "$poise" "$work/fit-tracks" 1 > "$work/fit_tracks.log" 2>&1; then
+    ft=$(grep -m1 'frames:' "$work/fit_tracks.log")
+    row "fit, tracks studio4 (whole fit)" "$(echo "$ft" | sed -n 's/.*; \([0-9.]*\) frames\/s whole fit.*/\1/p')" "frames/s, 1 thread"
+    row "fit, tracks studio4 (tracking pass)" "$(echo "$ft" | sed -n 's/.*, \([0-9.]*\) frames\/s tracking pass.*/\1/p')" "frames/s, 1 thread"
+else
+    row "fit, tracks studio4" "failed" "frames/s"
+fi
 
 echo "poise benchmarks: $cores cores (nproc), load average at start $load"
 printf '| %-34s | %12s | %-22s |\n' "benchmark" "figure" "unit"
