@@ -22,7 +22,7 @@ void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->fit_placements = 1;
     o->fit_proportions = 1;
     o->huber_px = 2.0;
-    o->smoothness = 50.0;
+    o->smoothness = 5.0;
     o->fps = 30.0;
     o->neutral_first = 0;
     o->neutral_end = 0;

@@ -210,8 +210,10 @@ typedef struct poise_fit_tracks_options {
     double huber_px;
     /* Weight of the second-difference smoothness prior, pixels of residual per
      * (metre or radian) of x_f - 2 x_{f-1} + x_{f-2} at 30 frames/s (default
-     * 50). 0 disables. It acts on acceleration: at another frame rate the weight
-     * applied is smoothness * (fps / 30)^2, so the same motion costs the same. */
+     * 5). 0 disables. It acts on acceleration: at another frame rate the weight
+     * applied is smoothness * (fps / 30)^2, so the same motion costs the same.
+     * 50 held fast wrists back: studio4's range of motion at 30 frames/s gave
+     * MPJPE 5.4 mm, hands 35 degrees off, against 1.2 mm with 5. */
     double smoothness;
     /* Frame rate of the tracked videos, frames per second, in [0.1, 1000]
      * (default 30). */

@@ -15,7 +15,7 @@
 #   - every calibrated bone length within 1 % of truth.bvh's;
 #   - 30 % of the detections dropped at random plus three 10-frame gaps: the gaps
 #     are flagged and bridged; MPJPE printed and bounded at 15 mm. The issue's
-#     "grows by at most 50 %" is NOT met: measured 12.9 mm (+750 %): a 10-frame
+#     "grows by at most 50 %" is NOT met: measured 10.1 mm (+576 %): a 10-frame
 #     gap is a whole second here, and with 30 % fewer corners the right
 #     clavicle calibrates 10-17 % long (docs/fitting.md).
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
