@@ -508,6 +508,14 @@ int poise_track_videos(const char *const *paths, int ncams, const int *expect_w,
                                  paths[c], w, h, c, expect_w[c], expect_h[c]);
             goto done;
         }
+        double f0 = poise_video_reader_fps(vc[0].reader), fc = poise_video_reader_fps(vc[c].reader);
+        if (c > 0 && f0 > 0 && fc > 0 && fabs(fc - f0) > 0.01 * f0) {
+            rc = poise_error_set(err,
+                                 "%s runs at %.6g frames/s but %s at %.6g: the cameras' videos "
+                                 "must be synchronised at one frame rate",
+                                 paths[c], fc, paths[0], f0);
+            goto done;
+        }
         int n0 = poise_video_reader_frame_count(vc[0].reader),
             nc = poise_video_reader_frame_count(vc[c].reader);
         if (c > 0 && n0 > 0 && nc > 0 && n0 != nc) {

@@ -2,7 +2,8 @@
 # poise track from the command line: studio4 (4 cameras, short) tracked full-frame
 # and in ROI mode, recall and corner error against truth_corners.csv; stills; and
 # the bad inputs: wrong camera count, missing/corrupt video, different frame
-# counts, unreadable image, no detections; a failed run never touches the output.
+# counts or frame rates, unreadable image, no detections; a failed run never
+# touches the output; the track file records the videos' '# fps:'.
 set -u
 fail=0
 check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; }
@@ -54,7 +55,9 @@ one=$(ls "$POISE_DATA"/apriltag/test/data/*.jpg | head -1)
 "$P" track --images "$one" -o "$W" --report "$T/weird.json" >/dev/null 2>&1
 check "report escapes the output path" "/usr/bin/python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))[\"output\"] == sys.argv[2] else 1)' '$T/weird.json' \"\$W\""
 
-# bad inputs; a good file at the output must survive every failure
+# bad inputs (a rig with the wrong camera count, a missing or corrupt video,
+# different frame counts or frame rates, an unreadable image, videos without a
+# rig); a good file at the output must survive every failure
 cp "$T/roi.csv" "$T/keep.csv"
 expect_fail() { # name, expected message, command...
   local name="$1" want="$2"; shift 2
@@ -68,6 +71,9 @@ head -c 5000 /dev/urandom >"$T/corrupt.avi"
 expect_fail "corrupt video" "corrupt.avi" "$P" track --rig "$T/s4/rig.json" "$T/s4/cam0.avi" "$T/s4/cam1.avi" "$T/s4/cam2.avi" "$T/corrupt.avi" -o "$T/roi.csv"
 "$P" synth "$S" -o "$T/s4short" --frames 8 --no-calibration >/dev/null 2>&1
 expect_fail "different frame counts" "frames but" "$P" track --rig "$T/s4/rig.json" "$T/s4/cam0.avi" "$T/s4/cam1.avi" "$T/s4/cam2.avi" "$T/s4short/cam3.avi" -o "$T/roi.csv"
+"$P" synth "$S" -o "$T/s4slow" --frames 16 --fps 25 --no-calibration >/dev/null 2>&1
+expect_fail "different frame rates" "frames/s but" "$P" track --rig "$T/s4/rig.json" "$T/s4/cam0.avi" "$T/s4/cam1.avi" "$T/s4/cam2.avi" "$T/s4slow/cam3.avi" -o "$T/roi.csv"
+check "the track file records the videos' frame rate" "grep -q '^# fps: 30$' '$T/keep.csv'"
 echo "not an image" >"$T/bad.png"
 expect_fail "unreadable image" "bad.png" "$P" track --images "$T/bad.png" -o "$T/roi.csv"
 expect_fail "videos without a rig" "need --rig" "$P" track "$T/s4/cam0.avi" -o "$T/roi.csv"
