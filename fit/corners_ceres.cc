@@ -14,6 +14,15 @@ using poise_ceres::left_jacobian;
 using poise_ceres::params_to_pose;
 using poise_ceres::root_columns_to_r;
 
+// The 2 x cols rows of d(pixel)/d(parameters): the projection's 2 x 3 Jacobian Jp
+// times a 3 x cols Jacobian Jw of the world point (both row-major).
+void chain_projection(const double Jp[6], const double *Jw, int cols, double *J) {
+    for (int row = 0; row < 2; row++)
+        for (int d = 0; d < cols; d++)
+            J[row * cols + d] = Jp[3 * row] * Jw[d] + Jp[3 * row + 1] * Jw[cols + d] +
+                                Jp[3 * row + 2] * Jw[2 * cols + d];
+}
+
 // FK of the last parameter vector seen, shared by the per-corner residual blocks
 // of one problem (they all read the same pose block): Ceres evaluates blocks one
 // after another on this thread, so FK runs once per evaluation, not per corner.
@@ -53,11 +62,7 @@ class CornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT> {
             double Jw[3 * POISE_DOF_COUNT];
             poise_fk_jacobian(cache_->body, &cache_->pose, &fk, c_.joint, w, Jw);
             root_columns_to_r(cache_->Jl, Jw);
-            for (int row = 0; row < 2; row++)
-                for (int d = 0; d < POISE_DOF_COUNT; d++)
-                    J[0][row * POISE_DOF_COUNT + d] = Jp[3 * row] * Jw[d] +
-                                                      Jp[3 * row + 1] * Jw[POISE_DOF_COUNT + d] +
-                                                      Jp[3 * row + 2] * Jw[2 * POISE_DOF_COUNT + d];
+            chain_projection(Jp, Jw, POISE_DOF_COUNT, J[0]);
         }
         return true;
     }
@@ -295,60 +300,83 @@ bool is_ancestor_or_self(int a, int j) {
     return false;
 }
 
+// FK of one calibration frame at the last (pose, lengths) seen, shared by that
+// frame's corner blocks in both calibrations. Keyed on the parameter values, so
+// any evaluation order is right; the solver runs on one thread (num_threads = 1,
+// required) and evaluates a frame's blocks together (they are added frame by
+// frame, and Schur elimination groups them by frame),
+// so FK runs about once per frame and evaluation instead of once per corner
+// (studio4: ~170 corners a frame).
+struct CalibrationFrame {
+    const poise_body *base;
+    poise_quat q0;
+    bool valid = false;
+    double x[POISE_DOF_COUNT], len[kNB];
+    poise_body body;
+    poise_vec3 dir[kNB];
+    poise_pose pose;
+    poise_fk fk;
+    void get(const double *p, const double *l) {
+        if (valid && !std::memcmp(p, x, sizeof x) && !std::memcmp(l, len, sizeof len)) return;
+        std::memcpy(x, p, sizeof x);
+        std::memcpy(len, l, sizeof len);
+        body = *base;
+        for (int i = 0; i < kNB; i++) {
+            poise_vec3 &o = body.offset[kBoneJoint[i]];
+            dir[i] = poise_v3_normalize(o);
+            o = poise_v3_scale(dir[i], l[i]);
+        }
+        params_to_pose(p, q0, &pose);
+        poise_fk_compute(&body, &pose, &fk);
+        valid = true;
+    }
+};
+
+// The pose and length rows of a calibration corner's Jacobian, at world point w
+// on `joint` of the frame: J0 (2 x 48, may be NULL) and J1 (2 x kNB, may be
+// NULL). Jp: the projection's 2 x 3 Jacobian at w.
+void calibration_jacobians(const CalibrationFrame &f, int joint, poise_vec3 w, const double Jp[6],
+                           double *J0, double *J1) {
+    if (J0) {
+        double Jw[3 * POISE_DOF_COUNT], Jl[9];
+        poise_fk_jacobian(&f.body, &f.pose, &f.fk, joint, w, Jw);
+        left_jacobian(f.x + 3, Jl);
+        root_columns_to_r(Jl, Jw);
+        chain_projection(Jp, Jw, POISE_DOF_COUNT, J0);
+    }
+    if (J1) {
+        double Jg[3 * kNB];
+        for (int i = 0; i < kNB; i++) {
+            poise_vec3 g{0, 0, 0};
+            int cj = kBoneJoint[i];
+            if (is_ancestor_or_self(cj, joint))
+                g = poise_quat_rotate(f.fk.joint[poise_joint_parent(cj)].rot, f.dir[i]);
+            Jg[i] = g.x, Jg[kNB + i] = g.y, Jg[2 * kNB + i] = g.z;
+        }
+        chain_projection(Jp, Jg, kNB, J1);
+    }
+}
+
 // One corner with the pose and the bone lengths as parameters.
 class BoneCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB> {
   public:
-    BoneCornerCost(const poise_body *base, const poise_camera *cam, const poise_ceres_corner &c,
-                   poise_quat q0)
-        : base_(base), cam_(cam), c_(c), q0_(q0) {}
+    BoneCornerCost(CalibrationFrame *frame, const poise_camera *cam, const poise_ceres_corner &c)
+        : frame_(frame), cam_(cam), c_(c) {}
     bool Evaluate(double const *const *p, double *r, double **J) const override {
-        poise_body b = *base_;
-        poise_vec3 dir[kNB];
-        for (int i = 0; i < kNB; i++) {
-            poise_vec3 &o = b.offset[kBoneJoint[i]];
-            dir[i] = poise_v3_normalize(o);
-            o = poise_v3_scale(dir[i], p[1][i]);
-        }
-        poise_pose pose;
-        params_to_pose(p[0], q0_, &pose);
-        poise_fk fk;
-        poise_fk_compute(&b, &pose, &fk);
-        poise_vec3 w = poise_xform_apply(fk.joint[c_.joint], c_.local);
+        frame_->get(p[0], p[1]);
+        poise_vec3 w = poise_xform_apply(frame_->fk.joint[c_.joint], c_.local);
         double px[2], Jp[6];
         if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
         r[0] = px[0] - c_.px[0];
         r[1] = px[1] - c_.px[1];
-        if (!J) return true;
-        if (J[0]) {
-            double Jw[3 * POISE_DOF_COUNT], Jl[9];
-            poise_fk_jacobian(&b, &pose, &fk, c_.joint, w, Jw);
-            left_jacobian(p[0] + 3, Jl);
-            root_columns_to_r(Jl, Jw);
-            for (int row = 0; row < 2; row++)
-                for (int d = 0; d < POISE_DOF_COUNT; d++)
-                    J[0][row * POISE_DOF_COUNT + d] = Jp[3 * row] * Jw[d] +
-                                                      Jp[3 * row + 1] * Jw[POISE_DOF_COUNT + d] +
-                                                      Jp[3 * row + 2] * Jw[2 * POISE_DOF_COUNT + d];
-        }
-        if (J[1]) {
-            for (int i = 0; i < kNB; i++) {
-                poise_vec3 g{0, 0, 0};
-                int cj = kBoneJoint[i];
-                if (is_ancestor_or_self(cj, c_.joint))
-                    g = poise_quat_rotate(fk.joint[poise_joint_parent(cj)].rot, dir[i]);
-                for (int row = 0; row < 2; row++)
-                    J[1][row * kNB + i] =
-                        Jp[3 * row] * g.x + Jp[3 * row + 1] * g.y + Jp[3 * row + 2] * g.z;
-            }
-        }
+        if (J) calibration_jacobians(*frame_, c_.joint, w, Jp, J[0], J[1]);
         return true;
     }
 
   private:
-    const poise_body *base_;
+    CalibrationFrame *frame_;
     const poise_camera *cam_;
     poise_ceres_corner c_;
-    poise_quat q0_;
 };
 
 // weight * (length - start) per calibrated bone: holds each length near its start
@@ -405,11 +433,14 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Problem problem(po);
     ceres::HuberLoss loss(huber_px);
     poise_body base = *body;
+    std::vector<CalibrationFrame> frames(k);
+    for (int f = 0; f < k; f++)
+        frames[f].base = &base, frames[f].q0 = q0[f];
     for (int i = 0; i < n; i++) {
         int f = frame_of[i];
         if (f < 0 || f >= k) return poise_error_set(err, "bone calibration: bad frame index");
         problem.AddResidualBlock(
-            new BoneCornerCost(&base, &cameras[corners[i].camera], corners[i], q0[f]),
+            new BoneCornerCost(&frames[f], &cameras[corners[i].camera], corners[i]),
             huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len);
     }
     const bool rest_prior = o.hold_neck_twist != 0;
@@ -427,6 +458,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    so.num_threads = 1; // CalibrationFrame: one evaluation at a time
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())
@@ -441,50 +473,16 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
 
 namespace {
 
-// FK of one calibration frame at the last (pose, lengths) seen, shared by that
-// frame's corner blocks. Keyed on the parameter values, so any evaluation order
-// is right; the solver runs on one thread (num_threads = 1, required) and
-// evaluates a frame's blocks together (Schur elimination groups them by frame),
-// so FK runs about once per frame and evaluation instead of once per corner
-// (studio4: ~170 corners a frame).
-struct SubjectFrameCache {
-    const poise_body *base;
-    poise_quat q0;
-    bool valid = false;
-    double x[POISE_DOF_COUNT], len[kNB];
-    poise_body body;
-    poise_vec3 dir[kNB];
-    poise_pose pose;
-    poise_fk fk;
-    void get(const double *p, const double *l) {
-        if (valid && !std::memcmp(p, x, sizeof x) && !std::memcmp(l, len, sizeof len)) return;
-        std::memcpy(x, p, sizeof x);
-        std::memcpy(len, l, sizeof len);
-        body = *base;
-        for (int i = 0; i < kNB; i++) {
-            poise_vec3 &o = body.offset[kBoneJoint[i]];
-            dir[i] = poise_v3_normalize(o);
-            o = poise_v3_scale(dir[i], l[i]);
-        }
-        params_to_pose(p, q0, &pose);
-        poise_fk_compute(&body, &pose, &fk);
-        valid = true;
-    }
-};
-
 // One corner with the pose, the bone lengths and its tag's placement (rotation
 // vector w on the left of the start rotation qt, translation) as parameters.
 class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB, 6> {
   public:
-    SubjectCornerCost(SubjectFrameCache *cache, const poise_camera *cam,
-                      const poise_ceres_corner &c, poise_quat qt)
-        : cache_(cache), cam_(cam), c_(c), qt_(qt) {}
+    SubjectCornerCost(CalibrationFrame *frame, const poise_camera *cam, const poise_ceres_corner &c,
+                      poise_quat qt)
+        : frame_(frame), cam_(cam), c_(c), qt_(qt) {}
     bool Evaluate(double const *const *p, double *r, double **J) const override {
-        cache_->get(p[0], p[1]);
-        const poise_body &b = cache_->body;
-        const poise_vec3 *dir = cache_->dir;
-        const poise_pose &pose = cache_->pose;
-        const poise_fk &fk = cache_->fk;
+        frame_->get(p[0], p[1]);
+        const poise_fk &fk = frame_->fk;
         const double *tp = p[2];
         poise_quat qtag = poise_quat_mul(poise_ceres::rotvec_quat(tp), qt_);
         poise_vec3 v = poise_quat_rotate(qtag, c_.local); // corner offset from the tag origin
@@ -496,28 +494,7 @@ class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kN
         r[0] = px[0] - c_.px[0];
         r[1] = px[1] - c_.px[1];
         if (!J) return true;
-        if (J[0]) {
-            double Jw[3 * POISE_DOF_COUNT], Jl[9];
-            poise_fk_jacobian(&b, &pose, &fk, c_.joint, w, Jw);
-            left_jacobian(p[0] + 3, Jl);
-            root_columns_to_r(Jl, Jw);
-            for (int row = 0; row < 2; row++)
-                for (int d = 0; d < POISE_DOF_COUNT; d++)
-                    J[0][row * POISE_DOF_COUNT + d] = Jp[3 * row] * Jw[d] +
-                                                      Jp[3 * row + 1] * Jw[POISE_DOF_COUNT + d] +
-                                                      Jp[3 * row + 2] * Jw[2 * POISE_DOF_COUNT + d];
-        }
-        if (J[1]) {
-            for (int i = 0; i < kNB; i++) {
-                poise_vec3 g{0, 0, 0};
-                int cj = kBoneJoint[i];
-                if (is_ancestor_or_self(cj, c_.joint))
-                    g = poise_quat_rotate(fk.joint[poise_joint_parent(cj)].rot, dir[i]);
-                for (int row = 0; row < 2; row++)
-                    J[1][row * kNB + i] =
-                        Jp[3 * row] * g.x + Jp[3 * row + 1] * g.y + Jp[3 * row + 2] * g.z;
-            }
-        }
+        calibration_jacobians(*frame_, c_.joint, w, Jp, J[0], J[1]);
         if (J[2]) {
             // d local / d w = -[v]x Jl(w) (left perturbation); d local / d t = I;
             // world: rotated by the joint's rotation.
@@ -533,18 +510,18 @@ class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kN
                     L[a][c] = s;
                     L[a][3 + c] = a == c ? 1.0 : 0.0;
                 }
+            double Jt[3 * 6];
             for (int c = 0; c < 6; c++) {
                 poise_vec3 g = poise_quat_rotate(X.rot, poise_vec3{L[0][c], L[1][c], L[2][c]});
-                for (int row = 0; row < 2; row++)
-                    J[2][row * 6 + c] =
-                        Jp[3 * row] * g.x + Jp[3 * row + 1] * g.y + Jp[3 * row + 2] * g.z;
+                Jt[c] = g.x, Jt[6 + c] = g.y, Jt[12 + c] = g.z;
             }
+            chain_projection(Jp, Jt, 6, J[2]);
         }
         return true;
     }
 
   private:
-    SubjectFrameCache *cache_;
+    CalibrationFrame *frame_;
     const poise_camera *cam_;
     poise_ceres_corner c_;
     poise_quat qt_;
@@ -645,15 +622,15 @@ extern "C" int poise_ceres_calibrate_subject(
     ceres::Problem problem(po);
     ceres::HuberLoss loss(huber_px);
     poise_body base = *body;
-    std::vector<SubjectFrameCache> cache(k);
+    std::vector<CalibrationFrame> frames(k);
     for (int f = 0; f < k; f++)
-        cache[f].base = &base, cache[f].q0 = q0[f];
+        frames[f].base = &base, frames[f].q0 = q0[f];
     for (int i = 0; i < n; i++) {
         int f = frame_of[i], t = tag_of[i];
         if (f < 0 || f >= k || t < 0 || t >= ntags)
             return poise_error_set(err, "subject calibration: bad frame or tag index");
         problem.AddResidualBlock(
-            new SubjectCornerCost(&cache[f], &cameras[corners[i].camera], corners[i], qt[t]),
+            new SubjectCornerCost(&frames[f], &cameras[corners[i].camera], corners[i], qt[t]),
             huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len,
             &tp[static_cast<size_t>(t) * 6]);
     }
@@ -696,7 +673,7 @@ extern "C" int poise_ceres_calibrate_subject(
     // 6 per tag (172 unknowns on studio4). SPARSE_NORMAL_CHOLESKY on the whole
     // problem spent ~45 % of the calibration forming and factoring J'J.
     so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.num_threads = 1; // SubjectFrameCache: one evaluation at a time
+    so.num_threads = 1; // CalibrationFrame: one evaluation at a time
     auto *ordering = new ceres::ParameterBlockOrdering;
     for (int f = 0; f < k; f++) {
         double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
