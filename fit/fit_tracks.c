@@ -438,6 +438,21 @@ done:
     return rc;
 }
 
+/* Up to `want` frames of [from, to) that are not flagged, spread evenly (the
+ * first and the last such frame included), in order, into out. Returns how many. */
+static int spread_frames(const unsigned char *flagged, int from, int to, int want, int *out) {
+    int good = 0, n = 0;
+    for (int f = from; f < to; f++)
+        good += !flagged[f];
+    if (want > good) want = good;
+    for (int f = from, g = 0; f < to && n < want; f++) {
+        if (flagged[f]) continue;
+        int pick = want > 1 ? (int)((double)n * (good - 1) / (want - 1) + 0.5) : 0;
+        if (g++ == pick) out[n++] = f;
+    }
+    return n;
+}
+
 static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
                      poise_error *err) {
     int good = 0;
@@ -449,20 +464,13 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
      * spread of the clip's frames. */
     int n0 = T->opt->neutral_first < 0 ? 0 : T->opt->neutral_first;
     int n1 = T->opt->neutral_end < T->nframes ? T->opt->neutral_end : T->nframes;
-    int good_neutral = 0, nneutral = 0, neutral_at[3];
-    for (int f = n0; f < n1; f++)
-        good_neutral += !flagged[f];
-    if (T->opt->neutral_end > T->opt->neutral_first && good_neutral == 0)
+    int neutral_at[3];
+    int nneutral = spread_frames(flagged, n0, n1, 3, neutral_at);
+    if (T->opt->neutral_end > T->opt->neutral_first && nneutral == 0)
         return poise_error_set(err,
                                "fit: the neutral stance (frames %d..%d): no frame there has %d "
                                "observed corners",
                                T->opt->neutral_first, T->opt->neutral_end - 1, T->opt->min_corners);
-    int want = good_neutral < 3 ? good_neutral : 3;
-    for (int f = n0, g = 0; f < n1 && nneutral < want; f++) {
-        if (flagged[f]) continue;
-        int pick = want > 1 ? (int)((double)nneutral * (good_neutral - 1) / (want - 1) + 0.5) : 0;
-        if (g++ == pick) neutral_at[nneutral++] = f;
-    }
     int kk = k + nneutral;
     int *frames = malloc(sizeof *frames * (size_t)kk);
     poise_pose *cp = malloc(sizeof *cp * (size_t)kk);
@@ -471,11 +479,9 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         free(frames), free(cp), free(neutral);
         return poise_error_set(err, "fit: out of memory");
     }
-    for (int i = 0, g = 0, f = 0; f < T->nframes && i < k; f++) {
-        if (flagged[f]) continue;
-        if (g++ == (int)((double)i * (good - 1) / (k - 1) + 0.5))
-            frames[i] = f, cp[i] = poses[f], i++;
-    }
+    spread_frames(flagged, 0, T->nframes, k, frames);
+    for (int i = 0; i < k; i++)
+        cp[i] = poses[frames[i]];
     /* A neutral frame the spread already picked is marked there, not added
      * twice (two pose blocks on the same corners would count them double). */
     int added = 0;
