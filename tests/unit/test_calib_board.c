@@ -7,10 +7,9 @@
  *    keys, too-small spacing, ids outside the family all refused naming the problem.
  * 3. The floor rotation maps board (u, v, 0) to world (u, 0, v) and the printed face
  *    normal (-z) to world +Y.
- * 4. Every file of tests/fuzz/regressions/board/ (fuzz seeds and findings): parsed
- *    or refused naming the input; a parsed board validates and has finite corners. */
-#define _POSIX_C_SOURCE 200809L /* dirent */
-#include <dirent.h>
+ * The files of tests/fuzz/regressions/board/ are replayed through the fuzz
+ * harness's contract by unit.fuzz_regressions. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -149,48 +148,9 @@ static void floor_frame(void) {
     CHECK(I.m[0] == 1 && I.m[4] == 1 && I.m[8] == 1 && det == 1, "proper rotation");
 }
 
-static void fuzz_regressions(void) {
-    const char *dir = check_path(check_env("POISE_SOURCE_DIR"), "tests/fuzz/regressions/board");
-    DIR *d = opendir(dir);
-    CHECK(d != NULL, "%s: cannot open", dir);
-    if (!d) return;
-    int files = 0, parsed = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (e->d_name[0] == '.') continue;
-        char path[1024];
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        FILE *fp = fopen(path, "rb");
-        if (!fp) continue;
-        static char buf[1 << 16];
-        size_t n = fread(buf, 1, sizeof buf - 1, fp);
-        fclose(fp);
-        buf[n] = '\0';
-        files++;
-        poise_board b;
-        poise_error err;
-        if (poise_board_parse(buf, "reg.json", &b, &err)) {
-            CHECK(!strncmp(err.message, "reg.json", 8), "%s: error '%s'", e->d_name, err.message);
-            continue;
-        }
-        parsed++;
-        int ok = poise_board_validate(&b, &err) == 0;
-        for (int i = 0; ok && i < poise_board_tag_count(&b); i++) {
-            poise_vec3 c[4];
-            ok = poise_board_tag_corners(&b, b.first_id + i, c) == 0 && isfinite(c[2].x) &&
-                 isfinite(c[2].y);
-        }
-        CHECK(ok, "%s: parsed board validates, finite corners", e->d_name);
-    }
-    closedir(d);
-    check_note("fuzz regressions: %d files, %d parse", files, parsed);
-    CHECK(files >= 2, "regression files found (%d)", files);
-}
-
 int main(void) {
     rendered_grid();
     files();
     floor_frame();
-    fuzz_regressions();
     return check_done();
 }

@@ -1,10 +1,10 @@
 /* Replays every fuzz regression and seed file through the harness of its parser
  * (tests/fuzz/fuzz_<parser>.c, included here verbatim), so what the fuzzers
  * found stays fixed in the ordinary build: every file in tests/fuzz/regressions/<parser>/
- * for the JSON and canonical-BVH readers, the .bvh files of tests/bvh-malformed for the BVH
- * reader. Each file runs in a child process (fork): a harness checks its
- * parser's contract with abort(), so a child killed by a signal is a failed
- * check naming the file, and the other files still run. */
+ * for the JSON, canonical-BVH, board and track-file readers, the .bvh files of tests/bvh-malformed
+ * for the BVH reader. Each file runs in a child process (fork): a harness checks its parser's
+ * contract with abort(), so a child killed by a signal is a failed check naming the file, and the
+ * other files still run. */
 #define _POSIX_C_SOURCE 200809L
 #include <dirent.h>
 #include <stdio.h>
@@ -61,6 +61,14 @@
 #undef LLVMFuzzerInitialize
 #undef LLVMFuzzerTestOneInput
 
+#define LLVMFuzzerTestOneInput replay_board
+#include "../fuzz/fuzz_board.c"
+#undef LLVMFuzzerTestOneInput
+
+#define LLVMFuzzerTestOneInput replay_tracks
+#include "../fuzz/fuzz_tracks.c"
+#undef LLVMFuzzerTestOneInput
+
 typedef struct harness {
     const char *name; /* parser */
     const char *dir;  /* folder under the source tree */
@@ -82,6 +90,8 @@ static const harness harnesses[] = {
     {"canonical_bvh", "tests/fuzz/regressions/canonical_bvh", NULL, init_canonical_bvh,
      replay_canonical_bvh, 3},
     {"edit", "tests/fuzz/regressions/edit", NULL, init_edit, replay_edit, 3},
+    {"board", "tests/fuzz/regressions/board", NULL, NULL, replay_board, 2},
+    {"tracks", "tests/fuzz/regressions/tracks", NULL, NULL, replay_tracks, 4},
 };
 
 static int by_name(const void *a, const void *b) {
@@ -167,6 +177,7 @@ int main(void) {
                    findings, failed);
         total += n;
     }
-    check_note("%d files through 9 parser harnesses", total);
+    check_note("%d files through %d parser harnesses", total,
+               (int)(sizeof harnesses / sizeof harnesses[0]));
     return check_done();
 }

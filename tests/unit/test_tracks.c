@@ -1,14 +1,13 @@
 /* Track files (capture/poise/tracks.h): round trip to 1/1000 px, sorted output,
  * metadata, header comment stating the pixel convention, errors naming file and
  * line for every kind of malformed row, and atomic writes (a failed write leaves
- * the previous file intact); every file of tests/fuzz/regressions/tracks/ (fuzz
- * seeds and findings) read from memory under the fuzz harness's contract. */
-#define _POSIX_C_SOURCE 200809L /* dirent */
+ * the previous file intact). The files of tests/fuzz/regressions/tracks/ are
+ * replayed through the fuzz harness's contract by unit.fuzz_regressions. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <dirent.h>
 #include <sys/stat.h>
 
 #include "check.h"
@@ -148,49 +147,10 @@ static void atomic(void) {
     poise_tracks_free(&t);
 }
 
-/* tests/fuzz/fuzz_tracks.c's contract, replayed on its regression files. */
-static void fuzz_regressions(void) {
-    const char *dir = check_path(check_env("POISE_SOURCE_DIR"), "tests/fuzz/regressions/tracks");
-    DIR *d = opendir(dir);
-    CHECK(d != NULL, "%s: cannot open", dir);
-    if (!d) return;
-    int files = 0, parsed = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (e->d_name[0] == '.') continue;
-        char path[1024];
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        FILE *fp = fopen(path, "rb");
-        if (!fp) continue;
-        static char buf[1 << 16];
-        size_t n = fread(buf, 1, sizeof buf, fp);
-        fclose(fp);
-        files++;
-        poise_tracks t;
-        poise_error err;
-        if (poise_tracks_parse(buf, n, "reg.csv", &t, &err)) {
-            CHECK(!strncmp(err.message, "reg.csv", 7) && t.count == 0, "%s: error '%s'", e->d_name,
-                  err.message);
-            continue;
-        }
-        parsed++;
-        int ok = t.ncameras >= 0 && t.ncameras <= POISE_TRACKS_MAX_CAMERAS;
-        for (size_t i = 0; i < t.count; i++)
-            ok &= t.rows[i].frame < t.nframes && t.rows[i].camera < t.ncameras &&
-                  isfinite(t.rows[i].margin) && isfinite(t.rows[i].corners[3][1]);
-        CHECK(ok, "%s: rows within the file's cameras and frames, finite", e->d_name);
-        poise_tracks_free(&t);
-    }
-    closedir(d);
-    check_note("fuzz regressions: %d files, %d parse", files, parsed);
-    CHECK(files >= 4, "regression files found (%d)", files);
-}
-
 int main(void) {
     tmp = check_env("POISE_TMP");
     round_trip();
     errors();
     atomic();
-    fuzz_regressions();
     return check_done();
 }
