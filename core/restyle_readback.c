@@ -14,36 +14,33 @@ static int spine_dof(int j, int axis) {
     return poise_joint_first_dof(spine_joint[j]) - 6 + axis;
 }
 
-/* Sagittal fit x ~ a W + b e_abdomen: b absorbs the abdomen, a fits the rest. */
-static double fit_sagittal(const double x[4], int cls, double *a, double *b) {
+/* Least-squares x[j] ~ a W[j] over the spine joints first..3 for the class's
+ * weights W in a plane; returns the residual sum of squares. */
+static double fit_weights(const double x[4], poise_spine_plane plane, int cls, int first,
+                          double *a) {
     double num = 0, den = 0;
-    for (int j = 1; j < 4; j++) {
-        double w = poise_spine_weight(POISE_PLANE_SAGITTAL, (poise_spine_class)cls, j);
+    for (int j = first; j < 4; j++) {
+        double w = poise_spine_weight(plane, (poise_spine_class)cls, j);
         num += x[j] * w, den += w * w;
     }
     *a = den > 0 ? num / den : 0;
-    *b = x[0] - *a * poise_spine_weight(POISE_PLANE_SAGITTAL, (poise_spine_class)cls, 0);
     double r = 0;
-    for (int j = 1; j < 4; j++) {
-        double e = x[j] - *a * poise_spine_weight(POISE_PLANE_SAGITTAL, (poise_spine_class)cls, j);
+    for (int j = first; j < 4; j++) {
+        double e = x[j] - *a * poise_spine_weight(plane, (poise_spine_class)cls, j);
         r += e * e;
     }
     return r;
 }
 
-static double fit_coronal(const double z[4], int cls, double *a) {
-    double num = 0, den = 0;
-    for (int j = 0; j < 4; j++) {
-        double w = poise_spine_weight(POISE_PLANE_CORONAL, (poise_spine_class)cls, j);
-        num += z[j] * w, den += w * w;
-    }
-    *a = den > 0 ? num / den : 0;
-    double r = 0;
-    for (int j = 0; j < 4; j++) {
-        double e = z[j] - *a * poise_spine_weight(POISE_PLANE_CORONAL, (poise_spine_class)cls, j);
-        r += e * e;
-    }
+/* Sagittal fit x ~ a W + b e_abdomen: b absorbs the abdomen, a fits the rest. */
+static double fit_sagittal(const double x[4], int cls, double *a, double *b) {
+    double r = fit_weights(x, POISE_PLANE_SAGITTAL, cls, 1, a);
+    *b = x[0] - *a * poise_spine_weight(POISE_PLANE_SAGITTAL, (poise_spine_class)cls, 0);
     return r;
+}
+
+static double fit_coronal(const double z[4], int cls, double *a) {
+    return fit_weights(z, POISE_PLANE_CORONAL, cls, 0, a);
 }
 
 static void spine_values(const poise_pose *p, int axis, double out[4]) {
