@@ -32,6 +32,6 @@ done
 check "no temporary files left" "[ -z \"\$(ls '$T/mono' | grep -i tmp)\" ]"
 check "no progress on a non-terminal stderr" "[ ! -s '$T/err.txt' ]"
 rows=$(grep -cv '^#' "$T/mono/truth_corners.csv")
-check "truth rows = 1 header + 3 frames x 26 tags ($rows)" "[ $rows -eq 79 ]"
+check "truth rows = 1 header + 3 frames x 24 tags (mono: the front suit) ($rows)" "[ $rows -eq 73 ]"
 check "header states the pixel convention" "grep -q 'OpenCV pixel-centre' '$T/mono/truth_corners.csv'"
 exit $fail
