@@ -1,9 +1,11 @@
-/* bench_track DIR [threads] [full_every]: tag tracking speed and recall on a `poise synth`
- * output directory (DIR/rig.json, DIR/<camera>.avi, DIR/truth_corners.csv).
- * Runs the tracker full-frame and in ROI mode and prints, for each: camera-frames
- * per second (decode included), recall over truth tags that are >= 90% visible and
- * >= 20 px wide, corner error (RMS, max) on matched tags, and detections matching
- * no visible truth tag. */
+/* bench_track DIR [threads] [full_every] [option value]...: tag tracking speed and
+ * recall on a `poise synth` output directory (DIR/rig.json, DIR/<camera>.avi,
+ * DIR/truth_corners.csv). Runs the tracker full-frame and in ROI mode and prints,
+ * for each: camera-frames per second (decode included), recall over truth tags
+ * that are >= 90% visible and >= 20 px wide, and over all >= 90% visible, corner
+ * error (RMS, max) on matched tags, tags with a corner > 2 px off, and detections
+ * matching no visible truth tag. Options (as poise track's): --decimate D,
+ * --upsample N, --min-white-black-diff N, --follow N, --refine-corners 0|1. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -92,8 +94,30 @@ int main(int argc, char **argv) {
         return 2;
     }
     const char *dir = argv[1];
-    int threads = argc > 2 ? atoi(argv[2]) : 2;
-    int full_every = argc > 3 ? atoi(argv[3]) : 0; /* 0: the default */
+    int threads = argc > 2 && argv[2][0] != '-' ? atoi(argv[2]) : 2;
+    int full_every = argc > 3 && argv[3][0] != '-' ? atoi(argv[3]) : 0; /* 0: the default */
+    poise_track_options base;
+    poise_track_options_default(&base);
+    for (int i = 2; i + 1 < argc; i++) {
+        const char *a = argv[i], *v = argv[i + 1];
+        if (a[0] != '-') continue;
+        if (!strcmp(a, "--decimate"))
+            base.tag.decimate = atof(v);
+        else if (!strcmp(a, "--upsample"))
+            base.tag.upsample = atoi(v);
+        else if (!strcmp(a, "--min-white-black-diff"))
+            base.tag.min_white_black_diff = atoi(v);
+        else if (!strcmp(a, "--follow"))
+            base.follow = atoi(v);
+        else if (!strcmp(a, "--refine-corners"))
+            base.refine_corners = atoi(v);
+        else {
+            fprintf(stderr, "bench_track: unknown option %s\n", a);
+            return 2;
+        }
+        printf("%s %s ", a, v);
+        i++;
+    }
     char path[1024];
     poise_rig rig;
     poise_error err;
@@ -118,8 +142,7 @@ int main(int argc, char **argv) {
            rig.cameras[0].width, rig.cameras[0].height, threads);
     double full_recall = 0, full_fps = 0;
     for (int mode = 0; mode < 2; mode++) {
-        poise_track_options o;
-        poise_track_options_default(&o);
+        poise_track_options o = base;
         o.threads = threads;
         o.roi = mode;
         if (full_every > 0) o.full_every = full_every;
@@ -132,21 +155,25 @@ int main(int argc, char **argv) {
             return 1;
         }
         double secs = now_s() - t0, cpu = cpu_s() - c0;
-        long want = 0, got = 0, extra = 0;
+        long want = 0, got = 0, extra = 0, want_all = 0, got_all = 0, off2 = 0;
         double se = 0, emax = 0;
         long ne = 0;
         for (size_t i = 0; i < ntruth; i++) {
             const truth_row *tr = &truth[i];
-            if (tr->visible < 0.9 || tr->r.margin < 20) continue;
-            want++;
+            if (tr->visible < 0.9) continue;
+            int big = tr->r.margin >= 20;
+            want += big, want_all++;
             const poise_track_row *d = find(&t, tr->r.frame, tr->r.camera, tr->r.tag_id);
             if (!d) continue;
-            got++;
+            got += big, got_all++;
+            double worst = 0;
             for (int k = 0; k < 4; k++) {
                 double e = hypot(d->corners[k][0] - tr->r.corners[k][0],
                                  d->corners[k][1] - tr->r.corners[k][1]);
-                se += e * e, ne++, emax = fmax(emax, e);
+                worst = fmax(worst, e);
+                if (big) se += e * e, ne++, emax = fmax(emax, e);
             }
+            off2 += worst > 2;
         }
         for (size_t i = 0; i < t.count; i++) {
             int ok = 0;
@@ -158,10 +185,13 @@ int main(int argc, char **argv) {
         double recall = want ? (double)got / want : 0, fps = st.frames / (cpu / threads);
         printf("%-10s %7.1f camera-frames/s (CPU time / %d threads; wall %.1f)  recall %.4f "
                "(%ld/%ld)  corner RMS %.3f px max %.2f "
-               "px  unmatched %ld  full passes %ld, ROI passes %ld, ROI area %.1f%%\n",
+               "px  unmatched %ld  full passes %ld, ROI passes %ld, ROI area %.1f%%\n"
+               "           all >= 90 %% visible: recall %.4f (%ld/%ld, %.2f a camera-frame), %ld "
+               "with a corner > 2 px off; followed %ld\n",
                mode ? "ROI" : "full-frame", fps, threads, st.frames / secs, recall, got, want,
                ne ? sqrt(se / ne) : 0, emax, extra, st.full_passes, st.roi_passes,
-               100 * st.roi_area);
+               100 * st.roi_area, want_all ? (double)got_all / want_all : 0, got_all, want_all,
+               st.frames ? (double)got_all / st.frames : 0, off2, st.followed);
         if (!mode) {
             full_recall = recall, full_fps = fps;
         } else {
@@ -182,8 +212,7 @@ int main(int argc, char **argv) {
         double fps[2];
         long full[2];
         for (int mode = 0; mode < 2; mode++) {
-            poise_track_options o;
-            poise_track_options_default(&o);
+            poise_track_options o = base;
             o.threads = threads, o.roi = mode;
             if (full_every > 0) o.full_every = full_every;
             m.next = 0;

@@ -48,6 +48,8 @@ struct poise_tag_detector {
     apriltag_family_t *family;
     const family_entry *entry;
     poise_tag_options opts;
+    uint8_t *buf; /* the enlarged region (upsample > 1) */
+    size_t cap_buf;
 };
 
 const char *const *poise_tag_family_names(void) {
@@ -70,6 +72,11 @@ void poise_tag_options_default(poise_tag_options *o) {
     o->threads = 1;
     o->max_hamming = 2;
     o->min_margin = 0.0;
+    o->upsample = 1;
+    o->min_white_black_diff = 5;
+    o->min_cluster_pixels = 5;
+    o->max_line_fit_mse = 10.0;
+    o->deglitch = 0;
 }
 
 static int unknown_family(const char *name, poise_error *err) {
@@ -99,6 +106,17 @@ int poise_tag_detector_create(const poise_tag_options *opts, poise_tag_detector 
     if (opts->max_hamming < 0 || opts->max_hamming > 2)
         return poise_error_set(err, "max_hamming %d out of range (expected 0..2)",
                                opts->max_hamming);
+    if (opts->upsample < 1 || opts->upsample > 4)
+        return poise_error_set(err, "upsample %d out of range (expected 1..4)", opts->upsample);
+    if (opts->min_white_black_diff < 0 || opts->min_white_black_diff > 255)
+        return poise_error_set(err, "min_white_black_diff %d out of range (expected 0..255)",
+                               opts->min_white_black_diff);
+    if (opts->min_cluster_pixels < 1 || opts->min_cluster_pixels > 100000)
+        return poise_error_set(err, "min_cluster_pixels %d out of range (expected 1..100000)",
+                               opts->min_cluster_pixels);
+    if (!(opts->max_line_fit_mse > 0.0 && opts->max_line_fit_mse <= 1000.0))
+        return poise_error_set(err, "max_line_fit_mse %g out of range (expected (0, 1000] px^2)",
+                               opts->max_line_fit_mse);
 
     poise_tag_detector *d = calloc(1, sizeof *d);
     if (!d) return poise_error_set(err, "out of memory");
@@ -118,6 +136,10 @@ int poise_tag_detector_create(const poise_tag_options *opts, poise_tag_detector 
     d->td->decode_sharpening = opts->sharpening;
     d->td->refine_edges = opts->refine_edges != 0;
     d->td->nthreads = opts->threads;
+    d->td->qtp.min_white_black_diff = opts->min_white_black_diff;
+    d->td->qtp.min_cluster_pixels = opts->min_cluster_pixels;
+    d->td->qtp.max_line_fit_mse = (float)opts->max_line_fit_mse;
+    d->td->qtp.deglitch = opts->deglitch != 0;
     *out = d;
     return 0;
 }
@@ -126,6 +148,7 @@ void poise_tag_detector_free(poise_tag_detector *d) {
     if (!d) return;
     if (d->td) apriltag_detector_destroy(d->td);
     if (d->family) d->entry->destroy(d->family);
+    free(d->buf);
     free(d);
 }
 
@@ -145,6 +168,40 @@ void poise_tag_list_free(poise_tag_list *list) {
     memset(list, 0, sizeof *list);
 }
 
+static int grow(void **p, size_t *cap, size_t need) {
+    if (need <= *cap) return 0;
+    void *q = realloc(*p, need);
+    if (!q) return -1;
+    *p = q, *cap = need;
+    return 0;
+}
+
+/* Bilinear enlargement of a w x h grey image (stride) by `up` into d->buf: output
+ * pixel i samples the source at (i + 0.5) / up - 0.5 (pixel centres), clamped. */
+static int upsample_region(poise_tag_detector *d, const uint8_t *src, int stride, int w, int h,
+                           int up) {
+    int uw = w * up, uh = h * up;
+    if (grow((void **)&d->buf, &d->cap_buf, (size_t)uw * uh)) return -1;
+    for (int y = 0; y < uh; y++) {
+        double sy = (y + 0.5) / up - 0.5;
+        int iy = (int)floor(sy);
+        float fy = (float)(sy - iy);
+        int y0 = iy < 0 ? 0 : iy, y1 = iy + 1 >= h ? h - 1 : iy + 1;
+        if (iy + 1 < 0) y1 = 0;
+        const uint8_t *r0 = src + (size_t)y0 * stride, *r1 = src + (size_t)y1 * stride;
+        uint8_t *out = d->buf + (size_t)y * uw;
+        for (int x = 0; x < uw; x++) {
+            double sx = (x + 0.5) / up - 0.5;
+            int ix = (int)floor(sx);
+            float fx = (float)(sx - ix);
+            int x0 = ix < 0 ? 0 : ix, x1 = ix + 1 >= w ? w - 1 : ix + 1;
+            float a = r0[x0] + fx * (r0[x1] - r0[x0]), b = r1[x0] + fx * (r1[x1] - r1[x0]);
+            out[x] = (uint8_t)(a + fy * (b - a) + 0.5f);
+        }
+    }
+    return 0;
+}
+
 int poise_tag_detect_region(poise_tag_detector *d, const poise_image *img, int x0, int y0, int w,
                             int h, poise_tag_list *list, poise_error *err) {
     if (!img || !img->data || img->width <= 0 || img->height <= 0 || img->stride < img->width)
@@ -157,11 +214,16 @@ int poise_tag_detect_region(poise_tag_detector *d, const poise_image *img, int x
     /* Too small to hold a decodable tag: nothing to find. */
     if (x1 - x0 < 8 || y1 - y0 < 8) return 0;
 
-    /* A view into the frame: image_u8_t has const fields, so initialise it. */
-    image_u8_t im = {.width = x1 - x0,
-                     .height = y1 - y0,
-                     .stride = img->stride,
-                     .buf = img->data + (size_t)y0 * img->stride + x0};
+    /* A view into the frame (image_u8_t has const fields, so initialise it), or
+     * the region blurred and/or enlarged into the detector's buffers. */
+    const uint8_t *src = img->data + (size_t)y0 * img->stride + x0;
+    int stride = img->stride, w0 = x1 - x0, h0 = y1 - y0, up = d->opts.upsample;
+    if (up > 1) {
+        if (upsample_region(d, src, stride, w0, h0, up))
+            return poise_error_set(err, "out of memory enlarging a %dx%d region", w0, h0);
+        src = d->buf, stride = w0 * up;
+    }
+    image_u8_t im = {.width = w0 * up, .height = h0 * up, .stride = stride, .buf = (uint8_t *)src};
     zarray_t *dets = apriltag_detector_detect(d->td, &im);
     if (!dets) return poise_error_set(err, "tag detection failed (out of memory?)");
     int rc = 0;
@@ -173,12 +235,14 @@ int poise_tag_detect_region(poise_tag_detector *d, const poise_image *img, int x
         t.id = a->id;
         t.hamming = a->hamming;
         t.margin = a->decision_margin;
+        /* Library coordinates put (0,0) at a pixel's corner, so an enlarged image's
+         * coordinates are the region's times `up`. */
         for (int k = 0; k < 4; k++) {
-            t.corners[k][0] = a->p[k][0] + x0 + APRILTAG_TO_POISE;
-            t.corners[k][1] = a->p[k][1] + y0 + APRILTAG_TO_POISE;
+            t.corners[k][0] = a->p[k][0] / up + x0 + APRILTAG_TO_POISE;
+            t.corners[k][1] = a->p[k][1] / up + y0 + APRILTAG_TO_POISE;
         }
-        t.centre[0] = a->c[0] + x0 + APRILTAG_TO_POISE;
-        t.centre[1] = a->c[1] + y0 + APRILTAG_TO_POISE;
+        t.centre[0] = a->c[0] / up + x0 + APRILTAG_TO_POISE;
+        t.centre[1] = a->c[1] / up + y0 + APRILTAG_TO_POISE;
         if (poise_tag_list_push(list, &t)) {
             rc = poise_error_set(err, "out of memory storing detections");
             break;

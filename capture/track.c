@@ -24,6 +24,8 @@ void poise_track_options_default(poise_track_options *o) {
     o->frame_step = 1;
     o->grey_decode = 1;
     o->roi_union_every = 1;
+    o->follow = 0;
+    poise_tag_follow_options_default(&o->follow_opts);
 }
 
 /* ---- per-chunk ROI state ---- */
@@ -50,9 +52,28 @@ typedef struct worker_state {
     int cap_frames;
     poise_track_row *rows;
     size_t nrows, cap_rows;
-    long full_passes, roi_passes, roi_frames;
+    long full_passes, roi_passes, roi_frames, followed;
     double roi_area_sum;
+    /* Tag bitmaps by id for following and refining (NULL data: not loaded yet). */
+    poise_image *bitmaps;
+    int nbitmaps, black_cells;
 } worker_state;
+
+/* The bitmap of tag id (loaded once), or NULL (unknown id, out of memory). */
+static const poise_image *bitmap_of(worker_state *w, const char *family, int id) {
+    if (id < 0 || id > 1000000) return NULL;
+    if (id >= w->nbitmaps) {
+        int n = id + 1 > 2 * w->nbitmaps ? id + 1 : 2 * w->nbitmaps;
+        poise_image *p = realloc(w->bitmaps, (size_t)n * sizeof *p);
+        if (!p) return NULL;
+        memset(p + w->nbitmaps, 0, (size_t)(n - w->nbitmaps) * sizeof *p);
+        w->bitmaps = p, w->nbitmaps = n;
+    }
+    poise_error e;
+    if (!w->bitmaps[id].data && poise_tag_bitmap(family, id, &w->bitmaps[id], &w->black_cells, &e))
+        return NULL;
+    return &w->bitmaps[id];
+}
 
 static int push_rect(worker_state *w, int *n, rect r) {
     if (*n == w->cap_rects) {
@@ -116,6 +137,70 @@ static rect predict_rect(const tag_track *t, int f, const poise_track_options *o
     return r;
 }
 
+/* Predicted corners of a track at frame f: each corner at constant velocity. */
+static void predict_corners(const tag_track *t, int f, double pred[4][2]) {
+    int dt = f - t->f1;
+    for (int k = 0; k < 4; k++)
+        for (int a = 0; a < 2; a++) {
+            double v =
+                t->f2 >= 0 && t->f1 != t->f2 ? (t->c1[k][a] - t->c2[k][a]) / (t->f1 - t->f2) : 0;
+            pred[k][a] = t->c1[k][a] + v * dt;
+        }
+}
+
+/* Following: tracks seen in the last o->follow frames (dir = +1; dir = -1: the
+ * next ones, in the backward pass) but not detected in frame f are looked for at
+ * their predicted corners (poise_tag_follow); found ones join w->frame_dets. */
+static int follow_lost(worker_state *w, const poise_image *img, int f, int dir,
+                       const poise_track_options *o, poise_error *err) {
+    for (int i = 0; i < w->ntracks; i++) {
+        tag_track *t = &w->tracks[i];
+        int dt = dir * (f - t->f1);
+        if (dt <= 0 || dt > o->follow) continue;
+        int seen = 0;
+        for (size_t d = 0; d < w->frame_dets.count && !seen; d++)
+            seen = w->frame_dets.items[d].id == t->id;
+        if (seen) continue;
+        const poise_image *bits = bitmap_of(w, o->tag.family, t->id);
+        if (!bits) continue;
+        double pred[4][2];
+        predict_corners(t, f, pred);
+        poise_tag_detection det;
+        int r = poise_tag_follow(img, bits, w->black_cells, pred, &o->follow_opts, &det);
+        if (r < 0) return poise_error_set(err, "out of memory following tag %d", t->id);
+        if (!r) continue;
+        det.id = t->id;
+        if (poise_tag_list_push(&w->frame_dets, &det)) return poise_error_set(err, "out of memory");
+        w->followed++;
+    }
+    return 0;
+}
+
+/* Refining (o->refine_corners): each detection's corners re-fitted by aligning
+ * the tag's pattern from them (poise_tag_follow with a 1 px search), kept when
+ * verified and within 1 px of the detector's. */
+static int refine_detections(worker_state *w, const poise_image *img, const poise_track_options *o,
+                             poise_error *err) {
+    poise_tag_follow_options fo = o->follow_opts;
+    fo.search_px = 1;
+    for (size_t d = 0; d < w->frame_dets.count; d++) {
+        poise_tag_detection *t = &w->frame_dets.items[d], r;
+        const poise_image *bits = bitmap_of(w, o->tag.family, t->id);
+        if (!bits) continue;
+        int rc = poise_tag_follow(img, bits, w->black_cells, t->corners, &fo, &r);
+        if (rc < 0) return poise_error_set(err, "out of memory refining tag %d", t->id);
+        double moved = 0;
+        for (int k = 0; k < 4 && rc; k++)
+            moved = fmax(moved, hypot(r.corners[k][0] - t->corners[k][0],
+                                      r.corners[k][1] - t->corners[k][1]));
+        if (rc && moved <= 1.0) {
+            memcpy(t->corners, r.corners, sizeof t->corners);
+            memcpy(t->centre, r.centre, sizeof t->centre);
+        }
+    }
+    return 0;
+}
+
 /* Keeps the best of same-id detections that overlap (adjacent regions can both
  * see a tag on their common edge). */
 static void dedupe(poise_tag_list *l) {
@@ -164,9 +249,14 @@ static void update_tracks(worker_state *w, const poise_tag_list *dets, int f,
         tr->alive = 1;
     }
     /* Drop tracks lost for too long. */
+    int keep = o->lost_frames > o->follow ? o->lost_frames : o->follow;
     for (int i = 0; i < w->ntracks; i++)
-        if (!w->tracks[i].alive && f - w->tracks[i].f1 > o->lost_frames)
+        if (!w->tracks[i].alive && abs(f - w->tracks[i].f1) > keep)
             w->tracks[i--] = w->tracks[--w->ntracks];
+}
+
+static void clear_tracks(worker_state *w) {
+    w->ntracks = 0;
 }
 
 /* Detects tags in one frame (full or ROI) into w->frame_dets. */
@@ -225,6 +315,8 @@ static int detect_frame(worker_state *w, const poise_image *img, int f, int full
         if (poise_tag_detect(w->det, img, &w->frame_dets, err)) return -1;
         w->full_passes++;
     }
+    if (o->refine_corners && refine_detections(w, img, o, err)) return -1;
+    if (o->follow > 0 && follow_lost(w, img, f, 1, o, err)) return -1;
     update_tracks(w, &w->frame_dets, f, o);
     return 0;
 }
@@ -251,7 +343,7 @@ typedef struct pool {
     long done;
     poise_tracks *out;
     int ended[POISE_TRACKS_MAX_CAMERAS]; /* copy of camera_state.ended, under lock */
-    long full_passes, roi_passes, roi_frames;
+    long full_passes, roi_passes, roi_frames, followed;
     double roi_area_sum;
 } pool;
 
@@ -292,9 +384,53 @@ static int read_chunk(pool *p, worker_state *w, int c, long k, int *first, poise
     return rc ? -1 : n;
 }
 
+static int push_row(worker_state *w, int f, int c, const poise_tag_detection *t) {
+    if (w->nrows == w->cap_rows) {
+        size_t cap = w->cap_rows ? 2 * w->cap_rows : 256;
+        poise_track_row *q = realloc(w->rows, cap * sizeof *q);
+        if (!q) return -1;
+        w->rows = q, w->cap_rows = cap;
+    }
+    poise_track_row *r = &w->rows[w->nrows++];
+    r->frame = f, r->camera = c, r->tag_id = t->id, r->margin = t->margin;
+    memcpy(r->corners, t->corners, sizeof r->corners);
+    return 0;
+}
+
+/* Following backwards (opts.follow): the chunk's frames from last to first, the
+ * tracks fed by the forward pass's rows, so that a tag is also followed into the
+ * frames before the detector first found it. Found rows are appended. */
+static int follow_backwards(worker_state *w, int c, int first, int n, const poise_track_options *o,
+                            poise_error *err) {
+    clear_tracks(w);
+    size_t end = w->nrows; /* forward rows [0, end) not yet used; frames ascending */
+    for (int i = n - 1; i >= 0; i--) {
+        int f = first + i;
+        if (f % o->frame_step) continue;
+        size_t b = end;
+        while (b > 0 && w->rows[b - 1].frame == f)
+            b--;
+        w->frame_dets.count = 0;
+        for (size_t r = b; r < end; r++) {
+            poise_tag_detection t = {.id = w->rows[r].tag_id, .margin = w->rows[r].margin};
+            memcpy(t.corners, w->rows[r].corners, sizeof t.corners);
+            if (poise_tag_list_push(&w->frame_dets, &t))
+                return poise_error_set(err, "out of memory");
+        }
+        size_t known = w->frame_dets.count;
+        end = b;
+        if (follow_lost(w, &w->frames[i], f, -1, o, err)) return -1;
+        for (size_t d = known; d < w->frame_dets.count; d++)
+            if (push_row(w, f, c, &w->frame_dets.items[d]))
+                return poise_error_set(err, "out of memory");
+        update_tracks(w, &w->frame_dets, f, o);
+    }
+    return 0;
+}
+
 static int process_chunk(pool *p, worker_state *w, int c, int first, int n, poise_error *err) {
     const poise_track_options *o = p->opts;
-    w->ntracks = 0;
+    clear_tracks(w);
     w->nrows = 0;
     int since_full = 0, first_detected = 1;
     for (int i = 0; i < n; i++) {
@@ -304,19 +440,11 @@ static int process_chunk(pool *p, worker_state *w, int c, int first, int n, pois
         first_detected = 0;
         if (detect_frame(w, &w->frames[i], f, full, o, err)) return -1;
         since_full = full ? 0 : since_full + 1;
-        for (size_t d = 0; d < w->frame_dets.count; d++) {
-            const poise_tag_detection *t = &w->frame_dets.items[d];
-            if (w->nrows == w->cap_rows) {
-                size_t cap = w->cap_rows ? 2 * w->cap_rows : 256;
-                poise_track_row *q = realloc(w->rows, cap * sizeof *q);
-                if (!q) return poise_error_set(err, "out of memory");
-                w->rows = q, w->cap_rows = cap;
-            }
-            poise_track_row *r = &w->rows[w->nrows++];
-            r->frame = f, r->camera = c, r->tag_id = t->id, r->margin = t->margin;
-            memcpy(r->corners, t->corners, sizeof r->corners);
-        }
+        for (size_t d = 0; d < w->frame_dets.count; d++)
+            if (push_row(w, f, c, &w->frame_dets.items[d]))
+                return poise_error_set(err, "out of memory");
     }
+    if (o->follow > 0 && follow_backwards(w, c, first, n, o, err)) return -1;
     return 0;
 }
 
@@ -357,7 +485,8 @@ static void *worker_main(void *arg) {
         p->done += n;
         p->full_passes += w->full_passes, p->roi_passes += w->roi_passes;
         p->roi_frames += w->roi_frames, p->roi_area_sum += w->roi_area_sum;
-        w->full_passes = w->roi_passes = w->roi_frames = 0, w->roi_area_sum = 0;
+        p->followed += w->followed;
+        w->full_passes = w->roi_passes = w->roi_frames = w->followed = 0, w->roi_area_sum = 0;
         if (p->opts->progress) p->opts->progress(p->opts->progress_ctx, p->done, 0);
         pthread_mutex_unlock(&p->lock);
     }
@@ -372,6 +501,12 @@ static int check_options(const poise_track_options *o, poise_error *err) {
         return poise_error_set(err, "chunk %d out of range (1..4096)", o->chunk);
     if (o->frame_step < 1) return poise_error_set(err, "frame_step must be >= 1");
     if (o->roi_union_every < 0) return poise_error_set(err, "roi_union_every must be >= 0");
+    if (o->follow < 0 || o->follow > 1000) return poise_error_set(err, "follow must be 0..1000");
+    const poise_tag_follow_options *fo = &o->follow_opts;
+    if (fo->max_mismatches < 0 || !(fo->min_contrast >= 0) || !(fo->search_px >= 0) ||
+        !(fo->psf_px > 0 && fo->psf_px <= 5) || !(fo->grey_band >= 0 && fo->grey_band < 0.5))
+        return poise_error_set(err, "follow options out of range (mismatches >= 0, contrast >= 0, "
+                                    "search >= 0 px, psf in (0, 5] px, grey band in [0, 0.5))");
     if (!(o->roi_margin >= 0) || o->roi_min_margin < 0 || o->lost_frames < 0)
         return poise_error_set(err, "ROI margins and lost_frames must be >= 0");
     return 0;
@@ -446,6 +581,7 @@ int poise_track_sources(const poise_frame_source *sources, int ncams,
         stats->full_passes = p.full_passes, stats->roi_passes = p.roi_passes;
         stats->roi_area = p.roi_frames ? p.roi_area_sum / p.roi_frames : 0;
         stats->detections = (long)out->count;
+        stats->followed = p.followed;
     }
 done:
     if (ws)
@@ -457,6 +593,9 @@ done:
             free(ws[i].frames);
             poise_tag_list_free(&ws[i].found);
             poise_tag_list_free(&ws[i].frame_dets);
+            for (int k = 0; k < ws[i].nbitmaps; k++)
+                poise_image_free(&ws[i].bitmaps[k]);
+            free(ws[i].bitmaps);
             free(ws[i].tracks), free(ws[i].rects), free(ws[i].rows);
         }
     if (p.cams)

@@ -36,6 +36,21 @@ static const char track_help[] =
     "  --refine-edges 0|1    snap edges to gradients at full resolution (default 1)\n"
     "  --max-hamming N       drop detections with more corrected bits (default 2;\n"
     "                        use 0 for tag16h5)\n"
+    "  --upsample N          enlarge each searched region N times before detection\n"
+    "                        (default 1; 2 finds small tags, docs/tracking.md)\n"
+    "  --min-white-black-diff N  grey levels a threshold tile must span (default 5)\n"
+    "  --min-cluster-pixels N    smallest quad outline kept, px (default 5)\n"
+    "  --max-line-fit-mse E  quad edges' largest line-fit error, px^2 (default 10)\n"
+    "  --deglitch 0|1        morphological clean-up of the thresholded image\n"
+    "  --follow N            look for a tag the detector misses in the N frames after\n"
+    "                        (and, backwards, before) it was seen by aligning its own\n"
+    "                        pattern at the predicted corners (default 0 = off; 8\n"
+    "                        for small, noisy or blurred tags, docs/tracking.md)\n"
+    "  --follow-mismatches N cells allowed on the wrong side (default 4)\n"
+    "  --follow-grey B       cells the blurred pattern shows within B of mid-grey are\n"
+    "                        not counted (default 0.15)\n"
+    "  --refine-corners 0|1  re-fit every detection's corners by aligning its pattern\n"
+    "                        (default 0)\n"
     "  --threads N           worker threads, frames in parallel (default 2)\n"
     "  --roi 0|1             region-of-interest mode (default 1): detect only around\n"
     "                        where tags were, with a full-frame pass every\n"
@@ -137,6 +152,27 @@ int cmd_track(int argc, char **argv) {
             rc = parse_flag01(a, argv[++i], &o.tag.refine_edges);
         } else if (!strcmp(a, "--max-hamming") && has) {
             if (!(rc = cli_parse_int(a, argv[++i], 0, 2, &v))) o.tag.max_hamming = (int)v;
+        } else if (!strcmp(a, "--upsample") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 1, 4, &v))) o.tag.upsample = (int)v;
+        } else if (!strcmp(a, "--min-white-black-diff") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 0, 255, &v)))
+                o.tag.min_white_black_diff = (int)v;
+        } else if (!strcmp(a, "--min-cluster-pixels") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 1, 100000, &v)))
+                o.tag.min_cluster_pixels = (int)v;
+        } else if (!strcmp(a, "--max-line-fit-mse") && has) {
+            if (!(rc = cli_parse_double(a, argv[++i], &d))) o.tag.max_line_fit_mse = d;
+        } else if (!strcmp(a, "--deglitch") && has) {
+            rc = parse_flag01(a, argv[++i], &o.tag.deglitch);
+        } else if (!strcmp(a, "--refine-corners") && has) {
+            rc = parse_flag01(a, argv[++i], &o.refine_corners);
+        } else if (!strcmp(a, "--follow") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 0, 1000, &v))) o.follow = (int)v;
+        } else if (!strcmp(a, "--follow-mismatches") && has) {
+            if (!(rc = cli_parse_int(a, argv[++i], 0, 256, &v)))
+                o.follow_opts.max_mismatches = (int)v;
+        } else if (!strcmp(a, "--follow-grey") && has) {
+            if (!(rc = cli_parse_double(a, argv[++i], &d))) o.follow_opts.grey_band = d;
         } else if (!strcmp(a, "--threads") && has) {
             if (!(rc = cli_parse_int(a, argv[++i], 1, 64, &v))) o.threads = (int)v;
         } else if (!strcmp(a, "--roi") && has) {
@@ -240,6 +276,7 @@ int cmd_track(int argc, char **argv) {
         json_object_set_new(j, "full_passes", json_integer(st.full_passes));
         json_object_set_new(j, "roi_passes", json_integer(st.roi_passes));
         json_object_set_new(j, "roi_area", json_real(st.roi_area));
+        json_object_set_new(j, "followed", json_integer(st.followed));
         char *text = json_dumps(j, JSON_INDENT(2) | JSON_REAL_PRECISION(10));
         json_decref(j);
         if (!text || poise_atomic_write(report, text, strlen(text), &err))

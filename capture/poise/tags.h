@@ -52,6 +52,18 @@ typedef struct poise_tag_options {
     int max_hamming;
     /* Detections with a decision margin below this are dropped (default 0). */
     double min_margin;
+    /* Small, noisy tags (docs/tracking.md has the measurements):
+     * the searched region is enlarged this many times (bilinear, 1..4; default
+     * 1 = off) before detection, so that tags one or two pixels a code cell
+     * still segment into quads; corners are mapped back to the frame. */
+    int upsample;
+    /* AprilTag's quad thresholding (apriltag_detector_t.qtp), library defaults:
+     * min_white_black_diff 5 (grey levels a threshold tile must span),
+     * min_cluster_pixels 5, max_line_fit_mse 10 (px^2), deglitch 0. */
+    int min_white_black_diff;
+    int min_cluster_pixels;
+    double max_line_fit_mse;
+    int deglitch;
 } poise_tag_options;
 
 /* One detected tag. */
@@ -88,7 +100,8 @@ int poise_tag_detect(poise_tag_detector *det, const poise_image *img, poise_tag_
                      poise_error *err);
 
 /* Same, in the rectangle [x0, x0+w) x [y0, y0+h) of img (clipped to the image);
- * corners are in the coordinates of the whole image. No pixel is copied. */
+ * corners are in the coordinates of the whole image. No pixel is copied unless
+ * upsample > 1 (then the enlarged region goes to the detector's buffer). */
 int poise_tag_detect_region(poise_tag_detector *det, const poise_image *img, int x0, int y0, int w,
                             int h, poise_tag_list *list, poise_error *err);
 
@@ -110,6 +123,40 @@ int poise_tag_family_size(const char *family);
  * (8); the white border is (total - black) / 2 cells each side. 0, or -1 if the
  * family is unknown. */
 int poise_tag_family_cells(const char *family, int *total_cells, int *black_cells);
+
+/* Following a tag whose id is known (the tracker, between detections). */
+typedef struct poise_tag_follow_options {
+    /* Cells of the whole bitmap (10x10 for tag36h11, white ring included) whose
+     * mean falls on the wrong side of the fitted black/white midpoint, at most
+     * (default 4; two ids of tag36h11 differ in >= 11 cells in any rotation). */
+    int max_mismatches;
+    /* Fitted white - black difference, grey levels, at least (default 20). */
+    double min_contrast;
+    /* Translation search radius, px (0 = automatic: max(3, 0.4 x the tag side)). */
+    double search_px;
+    /* Blur of the camera (lens, pixel, compression) assumed by the template, px
+     * (default 0.8). */
+    double psf_px;
+    /* Cells whose blurred template value is within this of mid-grey (0..0.5,
+     * default 0.15) are not counted: they carry no evidence. At least half the
+     * cells must count. */
+    double grey_band;
+} poise_tag_follow_options;
+
+void poise_tag_follow_options_default(poise_tag_follow_options *opts);
+
+/* Looks for the tag whose bitmap is `bits` (poise_tag_bitmap, black square
+ * `black_cells` wide) near the predicted corners `guess` (pixels, OpenCV
+ * pixel centres, AprilTag order): a translation search by normalised
+ * cross-correlation on a blurred copy, then Gauss-Newton alignment of the
+ * blurred bitmap (8 corner coordinates + gain and offset) coarse to fine, then a
+ * cell-by-cell check. Returns 1 and fills *out (corners, centre; hamming = the
+ * mismatched cells; margin = their mean distance from the midpoint, grey
+ * levels) when the tag is verified there, 0 when not (or the guess is within a
+ * few pixels of the image border), -1 when out of memory. */
+int poise_tag_follow(const poise_image *img, const poise_image *bits, int black_cells,
+                     const double guess[4][2], const poise_tag_follow_options *opts,
+                     poise_tag_detection *out);
 
 #ifdef __cplusplus
 }

@@ -54,6 +54,17 @@ typedef struct poise_track_options {
     int roi_union_every;
     /* ROI mode: frames a lost tag keeps its (growing) region (default 8). */
     int lost_frames;
+    /* Following (poise_tag_follow): a tag seen in the last `follow` frames (default
+     * 0 = off) that the detector misses is looked for at its predicted corners
+     * (constant velocity per corner) by aligning its own pattern there; the
+     * detection is kept when every check of follow_opts passes. Works with and
+     * without ROI mode (docs/tracking.md has the measurements). */
+    int follow;
+    poise_tag_follow_options follow_opts;
+    /* 1: every detection's corners are re-fitted by aligning the tag's pattern
+     * from them (poise_tag_follow, 1 px search) and replaced when verified and
+     * within 1 px (default 0). */
+    int refine_corners;
     /* Frames per work unit (default 48). ROI state starts afresh at each chunk. */
     int chunk;
     /* Only frames whose index is a multiple of this are detected (default 1);
@@ -77,6 +88,7 @@ typedef struct poise_track_stats {
     long roi_passes;      /* region detector calls */
     double roi_area;      /* mean fraction of the frame searched on ROI frames */
     long detections;      /* rows produced */
+    long followed;        /* of which found by following (opts.follow) */
     int frames_per_camera[POISE_TRACKS_MAX_CAMERAS];
 } poise_track_stats;
 

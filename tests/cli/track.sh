@@ -1,6 +1,7 @@
 #!/bin/bash
-# poise track from the command line: studio4 (4 cameras, short) tracked full-frame
-# and in ROI mode, recall and corner error against truth_corners.csv; stills; and
+# poise track from the command line: studio4 (4 cameras, short) tracked full-frame,
+# in ROI mode and with following, recall and corner error against
+# truth_corners.csv; stills; and
 # the bad inputs: wrong camera count, missing/corrupt video, different frame
 # counts or frame rates, unreadable image, no detections; a failed run never
 # touches the output; the track file records the videos' '# fps:'.
@@ -43,6 +44,31 @@ echo "studio4 16 frames: full-frame recall $rf ($mf/$nf), mean corner error $ef 
 check "full-frame recall >= 0.75" "awk 'BEGIN { exit !($rf >= 0.75) }'"
 check "ROI recall >= 99% of full-frame" "awk 'BEGIN { exit !($rr >= 0.99 * $rf) }'"
 check "mean corner error < 0.4 px" "awk 'BEGIN { exit !($ef < 0.4 && $er < 0.4) }'"
+
+# following and corner refinement (docs/tracking.md): more of the visible tags,
+# corners no worse, every followed row a true tag
+"$P" track --rig "$T/s4/rig.json" $V -o "$T/follow.csv" --follow 8 --refine-corners 1 --report "$T/follow.json" >/dev/null; rc=$?
+read rw ew mw nw <<<"$(score follow "$T/follow.csv")"
+nf=$(/usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["followed"])' "$T/follow.json")
+echo "studio4 16 frames, --follow 8 --refine-corners 1: recall $rw ($mw/$nw), $ew px; $nf rows found by following"
+check "follow exits 0 and follows" "[ $rc -eq 0 ] && [ $nf -gt 0 ]"
+check "follow: recall above ROI's" "awk 'BEGIN { exit !($rw > $rr) }'"
+check "follow: mean corner error no worse" "awk 'BEGIN { exit !($ew <= $er + 0.01) }'"
+nobody=$(/usr/bin/python3 - "$T/s4/truth_corners.csv" "$T/follow.csv" <<'EOF'
+import sys
+key = lambda l: tuple(l.split(",")[:3])
+t = {key(l) for l in open(sys.argv[1]) if l[0] not in "#f" and float(l.split(",")[12]) > 0}
+print(sum(key(l) not in t for l in open(sys.argv[2]) if l[0] not in "#f"))
+EOF
+)
+check "follow: no row where no tag is ($nobody)" "[ '$nobody' = 0 ]"
+bad_option() { # options...: non-zero exit, one line on stderr
+  "$P" track --rig "$T/s4/rig.json" $V -o "$T/x.csv" "$@" >/dev/null 2>"$T/err.txt"
+  [ $? -ne 0 ] && [ $(wc -l <"$T/err.txt") -eq 1 ]
+}
+check "--follow -1 refused" "bad_option --follow -1"
+check "--follow-grey 0.7 refused" "bad_option --follow-grey 0.7"
+check "--upsample 5 refused" "bad_option --upsample 5"
 
 # stills: the AprilTag test photos
 "$P" track --images "$POISE_DATA"/apriltag/test/data/*.jpg -o "$T/stills.csv" --decimate 1 --refine-edges 0 >/dev/null; rc=$?
