@@ -447,12 +447,21 @@ int poise_layout_perturb(const poise_layout *nominal, const poise_body *body, ui
         double ty = opt->tilt_sigma * poise_rng_normal(&rng);
         int n = joint_capsules(all, nall, t->joint, caps);
         poise_xform pose = t->pose;
-        /* Shift in the tag plane, then follow the surface: re-align the normal with
-         * the capsule's normal at the new point, keeping the up direction. */
+        /* Shift in the tag plane, then follow the surface: turn the tag by the turn
+         * of the capsule's normal from the nominal point to the new one, keeping the
+         * up direction. A tag the layout sets at an angle to its surface (the foot
+         * tags, 35 degrees up the instep) keeps that angle; replacing its normal
+         * with the surface's dropped it (true foot tags 33-36 degrees off nominal). */
         poise_vec3 p = poise_xform_apply(pose, poise_v3(sx, sy, 0));
         poise_vec3 up = poise_layout_up(pose), normal = poise_layout_normal(pose);
+        const poise_capsule *c0 = nearest_capsule(caps, n, pose.pos);
         const poise_capsule *c = nearest_capsule(caps, n, p);
-        if (c) surface_normal_at(c, p, &normal);
+        if (c0 && c) {
+            poise_vec3 n0, n1;
+            surface_normal_at(c0, pose.pos, &n0);
+            surface_normal_at(c, p, &n1);
+            normal = poise_quat_rotate(poise_quat_from_to(n0, n1), normal);
+        }
         pose = poise_layout_pose_from(p, normal, up);
         /* Roll about the normal (tag z) and tilt about the tag's x and y. */
         poise_quat d =
