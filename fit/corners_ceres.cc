@@ -545,6 +545,8 @@ class PlacementNominalPrior : public ceres::SizedCostFunction<6, 6> {
                 J[0][i] = i % 7 == 0 ? (i < 21 ? wr_ : wp_) : 0.0;
         return true;
     }
+    // Multiplies both weights (the continuation in poise_ceres_calibrate_subject).
+    void scale(double k) { wp_ *= k, wr_ *= k; }
 
   private:
     double w0_[3];
@@ -553,22 +555,31 @@ class PlacementNominalPrior : public ceres::SizedCostFunction<6, 6> {
 };
 
 // A static frame of the neutral stance (the performer stands still in the
-// canonical neutral pose: head level and facing forward, hands in line with the
-// forearms, feet flat on the floor). It fixes what no amount of motion can: the
-// orientation of an end segment (hand, head, foot) against its tags, a gauge
-// along the innermost rotation axis of its joint (any constant offset there is
-// absorbed by the tags' placements), which otherwise only the nominal layout
-// holds (a hand tag 1.5 cm off on the wrist's curve turns 36 degrees). The
-// residuals: wrist and head angles, and each foot's up axis against world up
-// (x, z), weight px per radian. Numeric derivatives: a few frames only.
+// canonical neutral pose: back and neck straight, shoulders relaxed, head level
+// and facing forward, hands in line with the forearms, feet flat on the floor).
+// It fixes what no amount of motion can: the orientation of an end segment
+// (hand, head, foot) against its tags, a gauge along the innermost rotation
+// axis of its joint (any constant offset there is absorbed by the tags'
+// placements), which otherwise only the nominal layout holds (a hand tag 1.5 cm
+// off on the wrist's curve turns 36 degrees). A middle segment of the spine has
+// the same split in a weaker form: a constant turn of the abdomen against its
+// tag, taken back at the chest, moves only the chest joint a little (studio4:
+// abdomen and chest 2.6 and 3.4 degrees off all clip long, the abdomen tag 4.4 mm
+// off; with the spine, neck and collars held here, 0.3 degrees and 2.9 mm).
+// The residuals: the angles of the joints in kNeutralJoints, and each foot's up
+// axis against world up (x, z), weight px per radian. Numeric derivatives: a
+// few frames only.
+constexpr int kNeutralJoints[] = {POISE_WRIST_L, POISE_WRIST_R, POISE_HEAD,     POISE_ABDOMEN,
+                                  POISE_CHEST,   POISE_NECK,    POISE_COLLAR_L, POISE_COLLAR_R};
+constexpr int kNeutralAngles = 3 * sizeof kNeutralJoints / sizeof kNeutralJoints[0];
 struct NeutralPose {
     NeutralPose(const poise_body *body, poise_quat q0, double w) : body_(body), q0_(q0), w_(w) {}
     bool operator()(const double *p, double *r) const {
-        const int angles[9] = {POISE_DOF_WRIST_L_X, POISE_DOF_WRIST_L_Y, POISE_DOF_WRIST_L_Z,
-                               POISE_DOF_WRIST_R_X, POISE_DOF_WRIST_R_Y, POISE_DOF_WRIST_R_Z,
-                               POISE_DOF_HEAD_X,    POISE_DOF_HEAD_Y,    POISE_DOF_HEAD_Z};
-        for (int i = 0; i < 9; i++)
-            r[i] = w_ * p[angles[i]];
+        // One residual per joint axis; an axis the joint does not turn about is 0.
+        for (int i = 0; i < kNeutralAngles; i++) {
+            int d = poise_joint_dof(kNeutralJoints[i / 3], i % 3);
+            r[i] = d >= 0 ? w_ * p[d] : 0.0;
+        }
         poise_pose pose;
         params_to_pose(p, q0_, &pose);
         poise_fk fk;
@@ -576,7 +587,7 @@ struct NeutralPose {
         const int feet[2] = {POISE_ANKLE_L, POISE_ANKLE_R};
         for (int k = 0; k < 2; k++) {
             poise_vec3 up = poise_quat_rotate(fk.joint[feet[k]].rot, poise_vec3{0, 1, 0});
-            r[9 + 2 * k] = w_ * up.x, r[10 + 2 * k] = w_ * up.z;
+            r[kNeutralAngles + 2 * k] = w_ * up.x, r[kNeutralAngles + 1 + 2 * k] = w_ * up.z;
         }
         return true;
     }
@@ -584,7 +595,7 @@ struct NeutralPose {
     poise_quat q0_;
     double w_;
 };
-constexpr int kNeutralResiduals = 13;
+constexpr int kNeutralResiduals = kNeutralAngles + 4;
 constexpr double kNeutralWeightPx = 100.0; // 1.7 px per degree
 
 } // namespace
@@ -634,11 +645,16 @@ extern "C" int poise_ceres_calibrate_subject(
             huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len,
             &tp[static_cast<size_t>(t) * 6]);
     }
+    // The calibration frames' poses are not bounded by the joint limits (the
+    // tracking passes that make the clip are): Ceres projects a step onto the
+    // bounds, and with a frame's arm against a limit the projected steps kept
+    // failing until the step tolerance stopped the solve (studio4 at 10
+    // frames/s, 30 % of the detections dropped: stopped at cost 5,595, 360
+    // without bounds; MPJPE 6.5 -> 4.4 mm; no change with all detections).
     const bool rest_prior = o.hold_neck_twist != 0;
     for (int f = 0; f < k; f++) {
         double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
         if (!problem.HasParameterBlock(xf)) continue;
-        poise_ceres::set_angle_bounds(&problem, xf);
         if (rest_prior) problem.AddResidualBlock(new RestPrior, nullptr, xf);
         if (neutral && neutral[f])
             problem.AddResidualBlock(
@@ -647,6 +663,7 @@ extern "C" int poise_ceres_calibrate_subject(
                     new NeutralPose(&base, q0[f], kNeutralWeightPx)),
                 nullptr, xf);
     }
+    std::vector<PlacementNominalPrior *> priors;
     for (int t = 0; t < ntags; t++) {
         double *q = &tp[static_cast<size_t>(t) * 6];
         if (!problem.HasParameterBlock(q)) continue;
@@ -654,10 +671,9 @@ extern "C" int poise_ceres_calibrate_subject(
         // offset: the prior's rotation residual is w minus that).
         poise_vec3 wl = quat_log(poise_quat_mul(nominal[t].rot, poise_quat_conj(qt[t])));
         double wn[3] = {wl.x, wl.y, wl.z};
-        problem.AddResidualBlock(new PlacementNominalPrior(wn, nominal[t].pos,
-                                                           prior_px / sigma_pos_m,
-                                                           prior_px / sigma_rot_rad),
-                                 nullptr, q);
+        priors.push_back(new PlacementNominalPrior(wn, nominal[t].pos, prior_px / sigma_pos_m,
+                                                   prior_px / sigma_rot_rad));
+        problem.AddResidualBlock(priors.back(), nullptr, q);
     }
     // Lengths held to their start by 100 px per metre (0.5 px per 5 mm): a
     // length and the placements of its child segment's tags along the bone
@@ -674,19 +690,34 @@ extern "C" int poise_ceres_calibrate_subject(
     // problem spent ~45 % of the calibration forming and factoring J'J.
     so.linear_solver_type = ceres::DENSE_SCHUR;
     so.num_threads = 1; // CalibrationFrame: one evaluation at a time
-    auto *ordering = new ceres::ParameterBlockOrdering;
-    for (int f = 0; f < k; f++) {
-        double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
-        if (problem.HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
-    }
-    ordering->AddElementToGroup(len, 1);
-    for (int t = 0; t < ntags; t++) {
-        double *q = &tp[static_cast<size_t>(t) * 6];
-        if (problem.HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
-    }
-    so.linear_solver_ordering.reset(ordering);
+    auto solve = [&](ceres::Solver::Summary *s) {
+        auto *ordering = new ceres::ParameterBlockOrdering;
+        for (int f = 0; f < k; f++) {
+            double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+            if (problem.HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
+        }
+        ordering->AddElementToGroup(len, 1);
+        for (int t = 0; t < ntags; t++) {
+            double *q = &tp[static_cast<size_t>(t) * 6];
+            if (problem.HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
+        }
+        so.linear_solver_ordering.reset(ordering);
+        ceres::Solve(so, &problem, s);
+    };
+    // Continuation: a first solve with the placements held 10x nearer the
+    // layout lets the poses and lengths settle before the placements move
+    // freely. From the layout's start the joint solve can stop in a wrong basin
+    // (studio4 at 30 frames/s, 30 % of the detections dropped: the left arm's
+    // tags all slid 12-16 mm and its clavicle took +6.9 %, at cost 304 where a
+    // start from the true placements reaches 280); with the first solve, MPJPE
+    // 3.54 -> 1.20 mm there, the same with all detections. 100x was worse (3.8 mm).
     ceres::Solver::Summary s;
-    ceres::Solve(so, &problem, &s);
+    for (auto *p : priors)
+        p->scale(10.0);
+    solve(&s);
+    for (auto *p : priors)
+        p->scale(0.1);
+    if (s.IsSolutionUsable()) solve(&s);
     if (!s.IsSolutionUsable())
         return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
     for (int f = 0; f < k; f++)

@@ -38,6 +38,10 @@ foreach(script ${POISE_SH_TESTS})
   add_test(NAME cli.${name} COMMAND bash ${script})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli ENVIRONMENT "${POISE_TEST_ENV}" TIMEOUT 600)
 endforeach()
+# The whole studio4 capture at 30 frames/s: ~2.5 min of rendering alone on 2 busy cores.
+if(TEST cli.fit_studio4)
+  set_tests_properties(cli.fit_studio4 PROPERTIES TIMEOUT 1200)
+endif()
 add_subdirectory(clients) # helper programs for the client tests
 file(GLOB POISE_CLIENT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/clients/*.sh)
 foreach(script ${POISE_CLIENT_TESTS})
