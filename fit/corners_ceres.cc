@@ -2,6 +2,7 @@
 // in every camera, and tag placements given poses. The projection is the C camera
 // model (capture/poise/camera.h, distortion included) with its analytic 2 x 3
 // Jacobian, chained with poise_fk_jacobian: one code path for 1..N cameras.
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -704,22 +705,37 @@ extern "C" int poise_ceres_calibrate_subject(
         so.linear_solver_ordering.reset(ordering);
         ceres::Solve(so, &problem, s);
     };
-    // Continuation: a first solve with the placements held 10x nearer the
-    // layout lets the poses and lengths settle before the placements move
-    // freely. From the layout's start the joint solve can stop in a wrong basin
-    // (studio4 at 30 frames/s, 30 % of the detections dropped: the left arm's
-    // tags all slid 12-16 mm and its clavicle took +6.9 %, at cost 304 where a
-    // start from the true placements reaches 280); with the first solve, MPJPE
-    // 3.54 -> 1.20 mm there, the same with all detections. 100x was worse (3.8 mm).
+    // Two starts of the same problem, the lower final cost kept. The plain solve
+    // from the layout, and a continuation: a first solve with the placements
+    // held 10x nearer the layout, so the poses and lengths settle before the
+    // placements move freely. Either can stop in a wrong basin. studio4 at 30
+    // frames/s with 30 % of the detections dropped: plainly the left arm's tags
+    // all slid 12-16 mm and its clavicle took +6.9 % (cost 304; from the true
+    // placements 280), MPJPE 3.54 mm; continued 1.20 mm. hard's first 60
+    // frames: continued 81.5 mm, plainly 64.1 mm. 100x was worse (3.8 mm).
+    const std::vector<double> x0 = x, tp0 = tp;
+    const std::vector<double> len0(len, len + kNB);
     ceres::Solver::Summary s;
-    for (auto *p : priors)
-        p->scale(10.0);
     solve(&s);
-    for (auto *p : priors)
-        p->scale(0.1);
-    if (s.IsSolutionUsable()) solve(&s);
     if (!s.IsSolutionUsable())
         return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
+    const std::vector<double> x1 = x, tp1 = tp;
+    const std::vector<double> len1(len, len + kNB);
+    x = x0, tp = tp0;
+    std::copy(len0.begin(), len0.end(), len);
+    for (auto *p : priors)
+        p->scale(10.0);
+    ceres::Solver::Summary s2;
+    solve(&s2);
+    for (auto *p : priors)
+        p->scale(0.1);
+    if (s2.IsSolutionUsable()) solve(&s2);
+    if (s2.IsSolutionUsable() && s2.final_cost < s.final_cost) {
+        s = s2;
+    } else {
+        x = x1, tp = tp1;
+        std::copy(len1.begin(), len1.end(), len);
+    }
     for (int f = 0; f < k; f++)
         params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);
     for (int i = 0; i < kNB; i++)
