@@ -10,9 +10,10 @@
 #     forearms, hands, thighs, shanks, feet) has a tag detected in >= 75 % of
 #     the frames (measured: 80-100 %; the default suit's left upper arm,
 #     forearms and hands are decoded in 0-15 %);
-#   - MPJPE <= 25 mm: measured 9.3 mm (the default suit: 78 mm; seed 5, other
-#     true placements and noise: 17.6 mm). Joint-angle RMS printed and bounded
-#     at 12 deg (measured 7.8; the default suit 31). Worst points: the hands
+#   - MPJPE <= 25 mm: measured 5.99 mm since df477e9's fitter (9.3 mm before;
+#     the default suit: 78 mm; seed 5, other true placements and noise: 17.6 mm
+#     before). Joint-angle RMS printed and bounded at 12 deg (measured 4.65,
+#     7.8 before; the default suit 31). Worst points: the hands
 #     (hand_l 24 mm) and the right shoulder (17 mm). In the range
 #     of motion's arm phase (0.4-2 s) the forearms point at the camera with the
 #     hands up, every forearm tag is edge-on, the 12 px hand tags are not

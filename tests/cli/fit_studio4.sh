@@ -14,7 +14,7 @@
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 4 mm. The "grows by at most 50 %" is NOT met
-#     [2.14 mm, +140 %: the drop alone 1.20 mm (+35 %), the gaps alone 1.50 mm,
+#     [1.95 mm, +119 %: the drop alone 1.20 mm (+35 %), the gaps alone 1.50 mm,
 #     their linear bridging over 1/3 s of motion; docs/fitting.md].
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
