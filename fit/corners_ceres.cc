@@ -721,20 +721,22 @@ extern "C" int poise_ceres_calibrate_subject(
         return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
     const std::vector<double> x1 = x, tp1 = tp;
     const std::vector<double> len1(len, len + kNB);
-    x = x0, tp = tp0;
-    std::copy(len0.begin(), len0.end(), len);
-    for (auto *p : priors)
-        p->scale(10.0);
-    ceres::Solver::Summary s2;
-    solve(&s2);
-    for (auto *p : priors)
-        p->scale(0.1);
-    if (s2.IsSolutionUsable()) solve(&s2);
-    if (s2.IsSolutionUsable() && s2.final_cost < s.final_cost) {
-        s = s2;
-    } else {
-        x = x1, tp = tp1;
-        std::copy(len1.begin(), len1.end(), len);
+    if (o.second_start) {
+        x = x0, tp = tp0;
+        std::copy(len0.begin(), len0.end(), len);
+        for (auto *p : priors)
+            p->scale(10.0);
+        ceres::Solver::Summary s2;
+        solve(&s2);
+        for (auto *p : priors)
+            p->scale(0.1);
+        if (s2.IsSolutionUsable()) solve(&s2);
+        if (s2.IsSolutionUsable() && s2.final_cost < s.final_cost) {
+            s = s2;
+        } else {
+            x = x1, tp = tp1;
+            std::copy(len1.begin(), len1.end(), len);
+        }
     }
     for (int f = 0; f < k; f++)
         params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);

@@ -54,6 +54,7 @@ typedef struct tracks_fit {
     poise_body body;
     poise_ceres_corner *corners; /* scratch, 4 * max detections per frame */
     int neutral_used;            /* neutral-stance frames in the last calibration */
+    int pass;                    /* calibration pass, 0-based */
     int hold_neck_twist;         /* no layout tag on the neck: poise_ceres_options */
 } tracks_fit;
 
@@ -542,6 +543,10 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             o.max_iterations = 200; /* studio4 converges in 40-70 */
             o.hold_neck_twist = T->hold_neck_twist;
             o.function_tolerance = 1e-8;
+            /* The second start only from the layout: a later pass starts from
+             * the first one's subject, in its basin (studio4 10 frames/s:
+             * calibration 14.1 -> 10.8 s, MPJPE unchanged). */
+            o.second_start = T->pass == 0;
             rc = poise_ceres_calibrate_subject(&T->body, T->cams, all, frame_of, tag_of, n, k,
                                                place, nominal, T->ntags, 0.015, 8 * POISE_DEG, 0.5,
                                                T->opt->huber_px, neutral, &o, cp, NULL, err);
@@ -793,6 +798,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         double tc = fit_now_s();
         for (int r = 0; r < (opt.calibration_passes > 1 ? opt.calibration_passes : 1); r++) {
             if (track_pass(&T, poses, flagged, r > 0, &iters, err)) goto done;
+            T.pass = r;
             if (calibrate(&T, poses, flagged, err)) goto done;
             if (opt.fit_proportions && restate_height(&T.body, err)) goto done;
         }

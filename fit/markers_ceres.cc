@@ -31,6 +31,7 @@ extern "C" void poise_ceres_options_default(poise_ceres_options *o) {
     o->cold_start = 0;
     o->angle_damping = nullptr;
     o->hold_neck_twist = 0;
+    o->second_start = 1;
 }
 
 // Joint limits, enforced as an active set on top of Ceres rather than with

@@ -72,6 +72,11 @@ typedef struct poise_ceres_options {
      * layout rides on the neck segment: then the split of the head's axial turn
      * between neck and head is seen by nothing. Default 0. */
     int hold_neck_twist;
+    /* Subject calibration only: 1 (default) also solves from a second start, a
+     * continuation (placements first held 10x nearer nominal), and keeps the
+     * lower final cost: from the layout the plain solve can stop in a wrong
+     * basin. 0: the plain solve alone (a start already calibrated). */
+    int second_start;
 } poise_ceres_options;
 
 void poise_ceres_options_default(poise_ceres_options *opt);
@@ -174,14 +179,16 @@ int poise_ceres_calibrate_bones(poise_body *body, const struct poise_camera *cam
  * i.e. one sigma of misplacement costs as much as a prior_px corner miss.
  * corners[i].local is the corner in its TAG's frame (not the joint's);
  * corners[i].joint the tag's joint; tag_of[i] in [0, ntags); frame_of[i] in [0,
- * k). placements[ntags] in/out, poses[k] in/out (limits as Ceres bounds), *body
- * in/out. neutral (k flags, may be NULL): frames where the performer stands
- * still in the canonical neutral pose (head level and forward, hands in line
- * with the forearms, feet flat): their wrist and head angles and their feet's
- * tilt get a prior to zero (100 px per radian), which fixes the orientation of
- * the end segments against their tags (a gauge no motion resolves).
- * opt->hold_neck_twist as in poise_ceres_fit_corners. Solved by DENSE_SCHUR
- * (the frames' poses eliminated). 0 on success. */
+ * k). placements[ntags] in/out, poses[k] in/out (not bounded by the joint
+ * limits), *body in/out. neutral (k flags, may be NULL): frames where the
+ * performer stands still in the canonical neutral pose (back and neck
+ * straight, shoulders relaxed, head level and forward, hands in line with the
+ * forearms, feet flat): their wrist, head, spine, neck and collar angles and
+ * their feet's tilt get a prior to zero (100 px per radian), which fixes the
+ * orientation of the end segments against their tags (a gauge no motion
+ * resolves). opt->hold_neck_twist as in poise_ceres_fit_corners;
+ * opt->second_start. Solved by DENSE_SCHUR (the frames' poses eliminated).
+ * 0 on success. */
 int poise_ceres_calibrate_subject(poise_body *body, const struct poise_camera *cameras,
                                   const poise_ceres_corner *corners, const int *frame_of,
                                   const int *tag_of, int n, int k, poise_xform *placements,
