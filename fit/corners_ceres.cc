@@ -281,19 +281,21 @@ extern "C" int poise_ceres_fit_placement(const poise_camera *cameras, const int 
     return 0;
 }
 
-namespace {
-
-// Bones whose length moves joints (end-site bones carry no tag frame).
-const int kBones[] = {
+extern "C" const int poise_ceres_calibrated_bones[POISE_CERES_CALIBRATED_BONES] = {
     POISE_BONE_LUMBAR,      POISE_BONE_SPINE,       POISE_BONE_THORAX,    POISE_BONE_NECK,
     POISE_BONE_CLAVICLE_L,  POISE_BONE_UPPER_ARM_L, POISE_BONE_FOREARM_L, POISE_BONE_CLAVICLE_R,
     POISE_BONE_UPPER_ARM_R, POISE_BONE_FOREARM_R,   POISE_BONE_PELVIS_L,  POISE_BONE_THIGH_L,
     POISE_BONE_SHANK_L,     POISE_BONE_PELVIS_R,    POISE_BONE_THIGH_R,   POISE_BONE_SHANK_R};
-const int kBoneJoint[] = {POISE_ABDOMEN,    POISE_CHEST,   POISE_NECK,    POISE_HEAD,
-                          POISE_SHOULDER_L, POISE_ELBOW_L, POISE_WRIST_L, POISE_SHOULDER_R,
-                          POISE_ELBOW_R,    POISE_WRIST_R, POISE_HIP_L,   POISE_KNEE_L,
-                          POISE_ANKLE_L,    POISE_HIP_R,   POISE_KNEE_R,  POISE_ANKLE_R};
-constexpr int kNB = sizeof kBones / sizeof kBones[0];
+
+namespace {
+
+const int *const kBones = poise_ceres_calibrated_bones;
+// The child joint of each calibrated bone (the joint its length moves).
+const int kBoneJoint[POISE_CERES_CALIBRATED_BONES] = {
+    POISE_ABDOMEN, POISE_CHEST,      POISE_NECK,    POISE_HEAD,    POISE_SHOULDER_L, POISE_ELBOW_L,
+    POISE_WRIST_L, POISE_SHOULDER_R, POISE_ELBOW_R, POISE_WRIST_R, POISE_HIP_L,      POISE_KNEE_L,
+    POISE_ANKLE_L, POISE_HIP_R,      POISE_KNEE_R,  POISE_ANKLE_R};
+constexpr int kNB = POISE_CERES_CALIBRATED_BONES;
 
 bool is_ancestor_or_self(int a, int j) {
     for (; j >= 0; j = poise_joint_parent(j))

@@ -587,7 +587,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     return rc;
 }
 
-/* The calibration fits the 16 bones whose lengths move tagged joints; the rest
+/* The calibration fits the 16 poise_ceres_calibrated_bones; the rest
  * of the body (the collars' offsets from the chest, the head, hand and foot
  * lengths) stays scaled to the starting height. That height is re-estimated
  * from the calibrated bones, by the median of their ratios to the
@@ -596,32 +596,18 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
  * so the next one works with it). The collar offsets matter: on studio4 (a
  * 1.68 m performer, fitted from the 1.70 m default) they sat 1.7 mm high and the
  * clavicles took it; restated (1.683 m), MPJPE 1.26 -> 0.89 mm at 30 frames/s. */
-static const int calibrated_bones[] = {
-    POISE_BONE_LUMBAR,      POISE_BONE_SPINE,       POISE_BONE_THORAX,    POISE_BONE_NECK,
-    POISE_BONE_CLAVICLE_L,  POISE_BONE_UPPER_ARM_L, POISE_BONE_FOREARM_L, POISE_BONE_CLAVICLE_R,
-    POISE_BONE_UPPER_ARM_R, POISE_BONE_FOREARM_R,   POISE_BONE_PELVIS_L,  POISE_BONE_THIGH_L,
-    POISE_BONE_SHANK_L,     POISE_BONE_PELVIS_R,    POISE_BONE_THIGH_R,   POISE_BONE_SHANK_R};
-enum { NCALIBRATED = sizeof calibrated_bones / sizeof calibrated_bones[0] };
-
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 static int restate_height(poise_body *body, poise_error *err) {
+    enum { NB = POISE_CERES_CALIBRATED_BONES };
+    const int *bones = poise_ceres_calibrated_bones;
     poise_body ref;
     if (poise_body_init(&ref, body->height, err)) return -1;
-    double ratio[NCALIBRATED];
-    for (int i = 0; i < NCALIBRATED; i++)
-        ratio[i] = poise_body_length(body, calibrated_bones[i]) /
-                   poise_body_length(&ref, calibrated_bones[i]);
-    qsort(ratio, NCALIBRATED, sizeof ratio[0], cmp_double);
-    double median = 0.5 * (ratio[(NCALIBRATED - 1) / 2] + ratio[NCALIBRATED / 2]);
+    double ratio[NB];
+    for (int i = 0; i < NB; i++)
+        ratio[i] = poise_body_length(body, bones[i]) / poise_body_length(&ref, bones[i]);
     poise_body out;
-    if (poise_body_init(&out, body->height * median, err)) return -1;
-    for (int i = 0; i < NCALIBRATED; i++)
-        if (poise_body_set_length(&out, calibrated_bones[i],
-                                  poise_body_length(body, calibrated_bones[i]), err))
+    if (poise_body_init(&out, body->height * fit_median(ratio, NB), err)) return -1;
+    for (int i = 0; i < NB; i++)
+        if (poise_body_set_length(&out, bones[i], poise_body_length(body, bones[i]), err))
             return -1;
     *body = out;
     return 0;

@@ -160,9 +160,15 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
                             const poise_ceres_options *opt, poise_pose *pose, signed char *held,
                             poise_ceres_summary *summary, poise_error *err);
 
+/* The bones both calibrations fit: those whose length moves a joint (lumbar,
+ * spine, thorax, neck, clavicles, upper arms, forearms, pelvis halves, thighs,
+ * shanks), poise_bone values. The end-site bones (head, hands, feet) carry no
+ * tag frame and are left to the height. */
+#define POISE_CERES_CALIBRATED_BONES 16
+extern const int poise_ceres_calibrated_bones[POISE_CERES_CALIBRATED_BONES];
+
 /* Subject calibration of proportions: k frames' poses and the lengths of the
- * bones that carry joints (lumbar, spine, thorax, neck, clavicles, upper arms,
- * forearms, pelvis halves, thighs, shanks; each bone's direction kept) solved
+ * poise_ceres_calibrated_bones (each bone's direction kept) solved
  * jointly from tag corners, placements fixed. corners: all frames' corners;
  * frame_of[i] in [0, k) says whose. poses[k] in/out (limits as Ceres bounds);
  * *body in/out. 0 on success. */
