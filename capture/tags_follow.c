@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "poise/homography.h"
 #include "poise/tags.h"
 
 /* Homography mapping tag coordinates (-1,1),(1,1),(1,-1),(-1,-1) (AprilTag corner
@@ -13,34 +14,7 @@
  * corners are degenerate. */
 static int homography(const double c[4][2], double h[9]) {
     static const double tq[4][2] = {{-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
-    double A[8][9];
-    for (int k = 0; k < 4; k++) {
-        double x = tq[k][0], y = tq[k][1], u = c[k][0], v = c[k][1];
-        double r0[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, u};
-        double r1[9] = {0, 0, 0, x, y, 1, -v * x, -v * y, v};
-        memcpy(A[2 * k], r0, sizeof r0), memcpy(A[2 * k + 1], r1, sizeof r1);
-    }
-    for (int i = 0; i < 8; i++) { /* Gaussian elimination, partial pivoting */
-        int p = i;
-        for (int r = i + 1; r < 8; r++)
-            if (fabs(A[r][i]) > fabs(A[p][i])) p = r;
-        if (fabs(A[p][i]) < 1e-12) return -1;
-        if (p != i)
-            for (int k = 0; k < 9; k++) {
-                double t = A[i][k];
-                A[i][k] = A[p][k], A[p][k] = t;
-            }
-        for (int r = 0; r < 8; r++) {
-            if (r == i) continue;
-            double f = A[r][i] / A[i][i];
-            for (int k = i; k < 9; k++)
-                A[r][k] -= f * A[i][k];
-        }
-    }
-    for (int i = 0; i < 8; i++)
-        h[i] = A[i][8] / A[i][i];
-    h[8] = 1;
-    return 0;
+    return poise_homography_4pt(tq, c, h);
 }
 
 static void project(const double h[9], double x, double y, double *u, double *v) {

@@ -13,6 +13,7 @@
 #include "poise/camera.h"
 #include "poise/fit.h"
 #include "poise/fit_ceres.h"
+#include "poise/homography.h"
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
@@ -77,29 +78,6 @@ static int frame_corners(const tracks_fit *T, int f, poise_ceres_corner *out) {
 
 /* ---- initialisation from the tags seen ---- */
 
-/* Solves the 8x8 system A h = b (Gaussian elimination, partial pivoting). */
-static int solve8(double A[8][9]) {
-    for (int c = 0; c < 8; c++) {
-        int p = c;
-        for (int r = c + 1; r < 8; r++)
-            if (fabs(A[r][c]) > fabs(A[p][c])) p = r;
-        if (fabs(A[p][c]) < 1e-14) return -1;
-        for (int k = 0; k < 9; k++) {
-            double t = A[c][k];
-            A[c][k] = A[p][k], A[p][k] = t;
-        }
-        for (int r = 0; r < 8; r++) {
-            if (r == c) continue;
-            double m = A[r][c] / A[c][c];
-            for (int k = c; k < 9; k++)
-                A[r][k] -= m * A[c][k];
-        }
-    }
-    for (int r = 0; r < 8; r++)
-        A[r][8] /= A[r][r];
-    return 0;
-}
-
 /* World positions of the 4 corners of one detection from its homography: the
  * tag plane (x, y) maps to undistorted normalised image coordinates by H ~ [r1 r2
  * t]; the corner in the camera frame is lambda H (x, y, 1) with lambda fixed by
@@ -108,23 +86,16 @@ static int detection_corners_3d(const tracks_fit *T, long d, poise_vec3 out[4]) 
     const poise_fit_detection *D = &T->det[d];
     const poise_camera *cam = &T->cams[D->camera];
     const poise_fit_tag *tag = &T->tags[T->det_tag[d]];
-    double A[8][9];
+    double src[4][2], dst[4][2], H[9];
     for (int c = 0; c < 4; c++) {
         poise_vec2 xd =
             poise_camera_pixel_to_distorted(cam, (poise_vec2){D->corners[c][0], D->corners[c][1]});
         poise_vec2 xn;
         poise_camera_undistort(cam, xd, &xn);
         poise_vec3 X = tag_corner(tag->size, c);
-        double r0[9] = {X.x, X.y, 1, 0, 0, 0, -xn.x * X.x, -xn.x * X.y, xn.x};
-        double r1[9] = {0, 0, 0, X.x, X.y, 1, -xn.y * X.x, -xn.y * X.y, xn.y};
-        memcpy(A[2 * c], r0, sizeof r0);
-        memcpy(A[2 * c + 1], r1, sizeof r1);
+        src[c][0] = X.x, src[c][1] = X.y, dst[c][0] = xn.x, dst[c][1] = xn.y;
     }
-    if (solve8(A)) return -1;
-    double H[9];
-    for (int i = 0; i < 8; i++)
-        H[i] = A[i][8];
-    H[8] = 1;
+    if (poise_homography_4pt(src, dst, H)) return -1;
     double n1 = sqrt(H[0] * H[0] + H[3] * H[3] + H[6] * H[6]);
     double n2 = sqrt(H[1] * H[1] + H[4] * H[4] + H[7] * H[7]);
     double lambda = 2.0 / (n1 + n2);
