@@ -721,9 +721,9 @@ extern "C" int poise_ceres_calibrate_subject(
     solve(&s);
     if (!s.IsSolutionUsable())
         return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
-    const std::vector<double> x1 = x, tp1 = tp;
-    const std::vector<double> len1(len, len + kNB);
     if (o.second_start) {
+        const std::vector<double> x1 = x, tp1 = tp;
+        const std::vector<double> len1(len, len + kNB);
         x = x0, tp = tp0;
         std::copy(len0.begin(), len0.end(), len);
         for (auto *p : priors)
