@@ -9,9 +9,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <mutex>
+#include <thread>
 
 #include "poise/body.h"
+#include "poise/camera.h"
 #include "poise/fit_ceres.h"
 
 namespace poise_ceres {
@@ -40,6 +43,12 @@ inline void base_options(const poise_ceres_options &o, ceres::Solver::Options *s
     s->parameter_tolerance = o.parameter_tolerance;
     s->num_threads = 1;
     s->initial_trust_region_radius = o.cold_start ? 1e4 : 1e8;
+}
+
+// Threads for a multi-frame solve: opt.threads, 0 meaning every core.
+inline int threads(const poise_ceres_options &o) {
+    return o.threads > 0 ? o.threads
+                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 inline poise_ceres_options options_or_default(const poise_ceres_options *o) {
@@ -116,6 +125,69 @@ inline void root_columns_to_r(const double *Jl, double *J) {
             c[k] = w0 * Jl[k] + w1 * Jl[3 + k] + w2 * Jl[6 + k];
     }
 }
+
+// The 2 x cols rows of d(pixel)/d(parameters): the projection's 2 x 3 Jacobian Jp
+// times a 3 x cols Jacobian Jw of the world point (both row-major).
+inline void chain_projection(const double Jp[6], const double *Jw, int cols, double *J) {
+    for (int row = 0; row < 2; row++)
+        for (int d = 0; d < cols; d++)
+            J[row * cols + d] = Jp[3 * row] * Jw[d] + Jp[3 * row + 1] * Jw[cols + d] +
+                                Jp[3 * row + 2] * Jw[2 * cols + d];
+}
+
+// FK of the last parameter vector seen, shared by the per-corner residual blocks
+// of one pose block: FK runs once per evaluation, not per corner. Keyed on the
+// parameter values; the mutex lets Ceres evaluate blocks on several threads
+// (within one evaluation every block sees the same values, so once a thread
+// has filled the cache the others only read it).
+struct FkCache {
+    const poise_body *body = nullptr;
+    poise_quat q0;
+    double x[POISE_DOF_COUNT];
+    bool valid = false;
+    poise_pose pose;
+    poise_fk fk;
+    double Jl[9];
+    std::mutex lock;
+    const poise_fk &get(const double *p) {
+        std::lock_guard<std::mutex> g(lock);
+        if (!valid || std::memcmp(p, x, sizeof x)) {
+            std::memcpy(x, p, sizeof x);
+            params_to_pose(p, q0, &pose);
+            poise_fk_compute(body, &pose, &fk);
+            left_jacobian(p + 3, Jl);
+            valid = true;
+        }
+        return fk;
+    }
+};
+
+// One corner: 2 residuals, project(cam, X_joint local) - px; block: the pose.
+class CornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT> {
+  public:
+    CornerCost(FkCache *cache, const poise_camera *cam, const poise_ceres_corner &c)
+        : cache_(cache), cam_(cam), c_(c) {}
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        const poise_fk &fk = cache_->get(p[0]);
+        poise_vec3 w = poise_xform_apply(fk.joint[c_.joint], c_.local);
+        double px[2], Jp[6];
+        if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
+        r[0] = px[0] - c_.px[0];
+        r[1] = px[1] - c_.px[1];
+        if (J && J[0]) {
+            double Jw[3 * POISE_DOF_COUNT];
+            poise_fk_jacobian(cache_->body, &cache_->pose, &fk, c_.joint, w, Jw);
+            root_columns_to_r(cache_->Jl, Jw);
+            chain_projection(Jp, Jw, POISE_DOF_COUNT, J[0]);
+        }
+        return true;
+    }
+
+  private:
+    FkCache *cache_;
+    const poise_camera *cam_;
+    poise_ceres_corner c_;
+};
 
 inline void fill_summary(const ceres::Solver::Summary &s, double dt, poise_ceres_summary *out) {
     if (!out) return;

@@ -11,68 +11,12 @@
 
 namespace {
 
+using poise_ceres::chain_projection;
+using poise_ceres::CornerCost;
+using poise_ceres::FkCache;
 using poise_ceres::left_jacobian;
 using poise_ceres::params_to_pose;
 using poise_ceres::root_columns_to_r;
-
-// The 2 x cols rows of d(pixel)/d(parameters): the projection's 2 x 3 Jacobian Jp
-// times a 3 x cols Jacobian Jw of the world point (both row-major).
-void chain_projection(const double Jp[6], const double *Jw, int cols, double *J) {
-    for (int row = 0; row < 2; row++)
-        for (int d = 0; d < cols; d++)
-            J[row * cols + d] = Jp[3 * row] * Jw[d] + Jp[3 * row + 1] * Jw[cols + d] +
-                                Jp[3 * row + 2] * Jw[2 * cols + d];
-}
-
-// FK of the last parameter vector seen, shared by the per-corner residual blocks
-// of one problem (they all read the same pose block): Ceres evaluates blocks one
-// after another on this thread, so FK runs once per evaluation, not per corner.
-struct FkCache {
-    const poise_body *body;
-    poise_quat q0;
-    double x[POISE_DOF_COUNT];
-    bool valid = false;
-    poise_pose pose;
-    poise_fk fk;
-    double Jl[9];
-    const poise_fk &get(const double *p) {
-        if (!valid || std::memcmp(p, x, sizeof x)) {
-            std::memcpy(x, p, sizeof x);
-            params_to_pose(p, q0, &pose);
-            poise_fk_compute(body, &pose, &fk);
-            left_jacobian(p + 3, Jl);
-            valid = true;
-        }
-        return fk;
-    }
-};
-
-// One corner: 2 residuals, project(cam, X_joint local) - px; block: the pose.
-class CornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT> {
-  public:
-    CornerCost(FkCache *cache, const poise_camera *cam, const poise_ceres_corner &c)
-        : cache_(cache), cam_(cam), c_(c) {}
-    bool Evaluate(double const *const *p, double *r, double **J) const override {
-        const poise_fk &fk = cache_->get(p[0]);
-        poise_vec3 w = poise_xform_apply(fk.joint[c_.joint], c_.local);
-        double px[2], Jp[6];
-        if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
-        r[0] = px[0] - c_.px[0];
-        r[1] = px[1] - c_.px[1];
-        if (J && J[0]) {
-            double Jw[3 * POISE_DOF_COUNT];
-            poise_fk_jacobian(cache_->body, &cache_->pose, &fk, c_.joint, w, Jw);
-            root_columns_to_r(cache_->Jl, Jw);
-            chain_projection(Jp, Jw, POISE_DOF_COUNT, J[0]);
-        }
-        return true;
-    }
-
-  private:
-    FkCache *cache_;
-    const poise_camera *cam_;
-    poise_ceres_corner c_;
-};
 
 // smooth * (x - pred) on all 48 parameters (pred in the same parametrisation).
 class SecondDifference : public ceres::SizedCostFunction<POISE_DOF_COUNT, POISE_DOF_COUNT> {
@@ -305,11 +249,12 @@ bool is_ancestor_or_self(int a, int j) {
 
 // FK of one calibration frame at the last (pose, lengths) seen, shared by that
 // frame's corner blocks in both calibrations. Keyed on the parameter values, so
-// any evaluation order is right; the solver runs on one thread (num_threads = 1,
-// required) and evaluates a frame's blocks together (they are added frame by
-// frame, and Schur elimination groups them by frame),
-// so FK runs about once per frame and evaluation instead of once per corner
-// (studio4: ~170 corners a frame).
+// any evaluation order is right, and locked, so several threads may evaluate
+// (within one evaluation every block sees the same values: the first thread
+// to reach a frame fills it, the others read). A frame's blocks are
+// evaluated together (they are added frame by frame, and Schur elimination
+// groups them by frame), so FK runs about once per frame and evaluation
+// instead of once per corner (studio4: ~170 corners a frame).
 struct CalibrationFrame {
     const poise_body *base;
     poise_quat q0;
@@ -319,7 +264,9 @@ struct CalibrationFrame {
     poise_vec3 dir[kNB];
     poise_pose pose;
     poise_fk fk;
+    std::mutex lock;
     void get(const double *p, const double *l) {
+        std::lock_guard<std::mutex> g(lock);
         if (valid && !std::memcmp(p, x, sizeof x) && !std::memcmp(l, len, sizeof len)) return;
         std::memcpy(x, p, sizeof x);
         std::memcpy(len, l, sizeof len);
@@ -461,7 +408,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.num_threads = 1; // CalibrationFrame: one evaluation at a time
+    so.num_threads = poise_ceres::threads(o);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())
@@ -692,7 +639,7 @@ extern "C" int poise_ceres_calibrate_subject(
     // 6 per tag (172 unknowns on studio4). SPARSE_NORMAL_CHOLESKY on the whole
     // problem spent ~45 % of the calibration forming and factoring J'J.
     so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.num_threads = 1; // CalibrationFrame: one evaluation at a time
+    so.num_threads = poise_ceres::threads(o);
     auto solve = [&](ceres::Solver::Summary *s) {
         auto *ordering = new ceres::ParameterBlockOrdering;
         for (int f = 0; f < k; f++) {

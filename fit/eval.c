@@ -7,7 +7,7 @@
 
 int poise_eval_poses(const poise_body *truth_body, const poise_pose *truth,
                      const poise_body *test_body, const poise_pose *test, int n,
-                     poise_eval_result *out, poise_error *err) {
+                     poise_eval_result *out, double *frame_mm, poise_error *err) {
     memset(out, 0, sizeof *out);
     if (n < 1) return poise_error_set(err, "eval: no frames to compare");
     double pt_sum[POISE_RIGMAP_TARGET_COUNT] = {0}, ang_sq[POISE_JOINT_COUNT] = {0};
@@ -17,14 +17,16 @@ int poise_eval_poses(const poise_body *truth_body, const poise_pose *truth,
         poise_fk a, b;
         poise_fk_compute(truth_body, &truth[f], &a);
         poise_fk_compute(test_body, &test[f], &b);
+        double frame_sum = 0;
         for (int t = 0; t < POISE_RIGMAP_TARGET_COUNT; t++) {
             poise_vec3 pa = t < POISE_JOINT_COUNT ? a.joint[t].pos : a.end[t - POISE_JOINT_COUNT];
             poise_vec3 pb = t < POISE_JOINT_COUNT ? b.joint[t].pos : b.end[t - POISE_JOINT_COUNT];
             double d = 1e3 * poise_v3_dist(pa, pb);
             pt_sum[t] += d;
-            all += d;
+            all += d, frame_sum += d;
             if (d > mx) mx = d;
         }
+        if (frame_mm) frame_mm[f] = frame_sum / POISE_RIGMAP_TARGET_COUNT;
         for (int t = 1; t < POISE_RIGMAP_TARGET_COUNT; t++) {
             int e = t - POISE_JOINT_COUNT;
             int q = t < POISE_JOINT_COUNT ? poise_joint_parent(t) : poise_end_site_parent(e);

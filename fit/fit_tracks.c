@@ -29,6 +29,8 @@ void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->neutral_end = 0;
     o->min_corners = 12;
     o->max_iterations = 20;
+    o->smooth_clip = 1;
+    o->threads = 0;
 }
 
 void poise_fit_tracks_result_free(poise_fit_tracks_result *r) {
@@ -365,6 +367,84 @@ static long bridge_unseen_joints(tracks_fit *T, poise_pose *poses, const unsigne
     return bridged;
 }
 
+/* ---- the clip smoother ---- */
+
+/* Frames [first, last] (the first and the last solved frame) in runs of
+ * SMOOTH_RUN, each starting SMOOTH_STEP after the last and held at the two
+ * frames before it, so a run's last frames are solved again with the next
+ * run's frames after them. Every corner of those frames counts, a flagged
+ * frame's few included (it stays flagged). A joint's angles stay as bridged
+ * before the first and after the last frame that saw its subtree (smoothness
+ * alone would carry its last velocity on). */
+enum { SMOOTH_RUN = 120, SMOOTH_STEP = 100 };
+static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
+                       poise_error *err) {
+    int first = 0, last = T->nframes - 1;
+    while (first < T->nframes && flagged[first])
+        first++;
+    while (last >= 0 && flagged[last])
+        last--;
+    if (last - first < 2) return 0;
+    unsigned *mask = malloc(sizeof *mask * (size_t)T->nframes);
+    int *first_seen = malloc(sizeof *first_seen * POISE_JOINT_COUNT),
+        *last_seen = malloc(sizeof *last_seen * POISE_JOINT_COUNT);
+    long maxn = 0;
+    for (int f = first; f <= last; f++)
+        maxn = 4 * T->count[f] > maxn ? 4 * T->count[f] : maxn;
+    maxn *= SMOOTH_RUN + 2;
+    poise_ceres_corner *corners = malloc(sizeof *corners * (size_t)(maxn > 0 ? maxn : 1));
+    int *frame_of = malloc(sizeof *frame_of * (size_t)(maxn > 0 ? maxn : 1));
+    unsigned char *hold = malloc((size_t)(SMOOTH_RUN + 2) * POISE_DOF_COUNT);
+    int rc = 0;
+    if (!mask || !first_seen || !last_seen || !corners || !frame_of || !hold) {
+        rc = poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    for (int j = 0; j < POISE_JOINT_COUNT; j++)
+        first_seen[j] = T->nframes, last_seen[j] = -1;
+    for (int f = first; f <= last; f++) {
+        mask[f] = seen_joints(T, f);
+        for (int j = 0; j < POISE_JOINT_COUNT; j++)
+            if (mask[f] >> j & 1) {
+                if (first_seen[j] > f) first_seen[j] = f;
+                last_seen[j] = f;
+            }
+    }
+    poise_ceres_options o;
+    poise_ceres_options_default(&o);
+    o.max_iterations = 50;
+    o.function_tolerance = 1e-7;
+    o.hold_neck_twist = T->hold_neck_twist;
+    o.threads = T->opt->threads;
+    double rate = T->opt->fps / 30.0;
+    for (int s = first; s <= last && !rc; s += SMOOTH_STEP) {
+        int a = s - first >= 2 ? s - 2 : first,
+            e = s + SMOOTH_RUN < last + 1 ? s + SMOOTH_RUN : last + 1;
+        int k = e - a, n = 0;
+        memset(hold, 0, (size_t)k * POISE_DOF_COUNT);
+        for (int f = a; f < e; f++) {
+            int m = frame_corners(T, f, corners + n);
+            for (int q = 0; q < m; q++)
+                frame_of[n + q] = f - a;
+            n += m;
+            for (int j = 1; j < POISE_JOINT_COUNT; j++) {
+                if (f >= first_seen[j] && f <= last_seen[j]) continue;
+                for (int axis = 0; axis < 3; axis++) {
+                    int d = poise_joint_dof(j, axis);
+                    if (d >= 6) hold[(size_t)(f - a) * POISE_DOF_COUNT + d] = 1;
+                }
+            }
+        }
+        rc = poise_ceres_smooth_corners(&T->body, T->cams, corners, frame_of, n, k, s - a, hold,
+                                        T->opt->huber_px, T->opt->smoothness * rate * rate, &o,
+                                        poses + a, NULL, err);
+        if (e == last + 1) break;
+    }
+done:
+    free(mask), free(first_seen), free(last_seen), free(corners), free(frame_of), free(hold);
+    return rc;
+}
+
 /* ---- calibration of the tag placements ---- */
 
 static int calibrate_placements(tracks_fit *T, const int *frames, int k, poise_pose *poses,
@@ -518,6 +598,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
              * the first one's subject, in its basin (studio4 10 frames/s:
              * calibration 14.1 -> 10.8 s, MPJPE unchanged). */
             o.second_start = T->pass == 0;
+            o.threads = T->opt->threads;
             rc = poise_ceres_calibrate_subject(&T->body, T->cams, all, frame_of, tag_of, n, k,
                                                place, nominal, T->ntags, 0.015, 8 * POISE_DEG, 0.5,
                                                T->opt->huber_px, neutral, &o, cp, NULL, err);
@@ -546,6 +627,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             o.max_iterations = 30;
             o.function_tolerance = 1e-7;
             o.hold_neck_twist = T->hold_neck_twist;
+            o.threads = T->opt->threads;
             rc = poise_ceres_calibrate_bones(&T->body, T->cams, all, frame_of, n, k,
                                              T->opt->huber_px, &o, cp, NULL, err);
         }
@@ -771,6 +853,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         goto done;
     }
     bridge(&T, poses, flagged);
+    if (opt.smooth_clip && opt.smoothness > 0 && smooth_clip(&T, poses, flagged, err)) goto done;
     if (measure(&T, poses, flagged, res, err)) goto done;
     res->body = T.body;
     res->nframes = nframes;

@@ -32,6 +32,7 @@ extern "C" void poise_ceres_options_default(poise_ceres_options *o) {
     o->angle_damping = nullptr;
     o->hold_neck_twist = 0;
     o->second_start = 1;
+    o->threads = 0;
 }
 
 // Joint limits, enforced as an active set on top of Ceres rather than with

@@ -32,7 +32,8 @@ static const char eval_help[] =
     "options:\n"
     "  --json       one JSON object: frames, mpjpe_mm, max_error_mm, angle_rms_deg,\n"
     "               segment_dir_rms_deg,\n"
-    "               root_pos_mm, root_angle_deg, per_joint_mm (object by joint or\n"
+    "               root_pos_mm, root_angle_deg, per_frame_mm (array: each\n"
+    "               frame's mean point error), per_joint_mm (object by joint or\n"
     "               end-site name), per_joint_angle_deg (object by joint name)\n"
     "  -h, --help   this text\n"
     "\n"
@@ -69,19 +70,41 @@ static int load_canonical(const char *path, canon *c, poise_error *err) {
     return rc;
 }
 
-static void print_text(const poise_eval_result *r) {
+/* The frames with the largest errors, worst first: up to 5 of those above 2x
+ * MPJPE, so a user sees where the fit went wrong. */
+static void print_worst_frames(const poise_eval_result *r, const double *frame_mm) {
+    int worst[5], nw = 0;
+    for (int f = 0; f < r->nframes; f++) {
+        if (!(frame_mm[f] > 2 * r->mpjpe_mm)) continue;
+        if (nw == 5 && frame_mm[worst[4]] >= frame_mm[f]) continue;
+        int at = nw < 5 ? nw++ : 4; /* insert, then bubble up to its rank */
+        worst[at] = f;
+        for (; at > 0 && frame_mm[worst[at - 1]] < frame_mm[worst[at]]; at--) {
+            int t = worst[at];
+            worst[at] = worst[at - 1], worst[at - 1] = t;
+        }
+    }
+    if (!nw) return;
+    printf("worst frames   ");
+    for (int i = 0; i < nw; i++)
+        printf(" %d (%.1f mm)", worst[i], frame_mm[worst[i]]);
+    printf("\n");
+}
+
+static void print_text(const poise_eval_result *r, const double *frame_mm) {
     printf("frames          %d\n", r->nframes);
     printf("MPJPE           %.3f mm (max %.3f mm)\n", r->mpjpe_mm, r->max_error_mm);
     printf("joint angle RMS %.3f deg (local rotations, twists included)\n", r->angle_rms_deg);
     printf("segment dir RMS %.3f deg (world segment directions, twist-free)\n",
            r->segment_dir_rms_deg);
     printf("root            %.3f mm, %.3f deg\n", r->root_pos_mm, r->root_angle_deg);
+    print_worst_frames(r, frame_mm);
     printf("per joint (mm):\n");
     for (int t = 0; t < POISE_RIGMAP_TARGET_COUNT; t++)
         printf("  %-11s %8.3f\n", poise_rigmap_target_name(t), r->point_mm[t]);
 }
 
-static int print_json(const poise_eval_result *r) {
+static int print_json(const poise_eval_result *r, const double *frame_mm) {
     json_t *o = json_object();
     json_object_set_new(o, "frames", json_integer(r->nframes));
     json_object_set_new(o, "mpjpe_mm", json_real(r->mpjpe_mm));
@@ -97,6 +120,10 @@ static int print_json(const poise_eval_result *r) {
         json_object_set_new(pa, poise_joint_name(j), json_real(r->joint_angle_deg[j]));
     json_object_set_new(o, "per_joint_mm", pj);
     json_object_set_new(o, "per_joint_angle_deg", pa);
+    json_t *pf = json_array();
+    for (int f = 0; f < r->nframes; f++)
+        json_array_append_new(pf, json_real(frame_mm[f]));
+    json_object_set_new(o, "per_frame_mm", pf);
     char *text = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
     json_decref(o);
     if (!text) return cli_fail("eval: out of memory");
@@ -133,18 +160,22 @@ int cmd_eval(int argc, char **argv) {
     }
     int rc;
     poise_eval_result r;
-    if (truth.n != test.n) {
+    double *frame_mm = malloc(sizeof *frame_mm * (size_t)(truth.n > 0 ? truth.n : 1));
+    if (!frame_mm) {
+        rc = cli_fail("eval: out of memory");
+    } else if (truth.n != test.n) {
         rc = cli_fail("eval: %s has %d frames but %s has %d: the clips must match frame for frame",
                       paths[0], truth.n, paths[1], test.n);
     } else if (poise_eval_poses(&truth.body, truth.poses, &test.body, test.poses, truth.n, &r,
-                                &err)) {
+                                frame_mm, &err)) {
         rc = cli_fail_err(&err);
     } else {
         if (json)
-            rc = print_json(&r);
+            rc = print_json(&r, frame_mm);
         else
-            print_text(&r), rc = 0;
+            print_text(&r, frame_mm), rc = 0;
     }
+    free(frame_mm);
     free(truth.poses);
     free(test.poses);
     return rc;

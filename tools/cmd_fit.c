@@ -90,9 +90,11 @@ typedef struct fit_args {
     const char *clip, *map, *out, *report, *tracks, *rig, *layout;
     int unit; /* -1: detect */
     long threads;
-    int no_offsets, no_placements, no_proportions;
+    int no_offsets, no_placements, no_proportions, frame_by_frame;
     int neutral_first, neutral_last; /* --neutral A:B, inclusive; last < first: none */
     double fps;
+    double smoothness;       /* < 0: the default */
+    long calibration_frames; /* 0: the default */
 } fit_args;
 
 static int parse_args(int argc, char **argv, fit_args *a, int *done) {
@@ -100,6 +102,7 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
     a->unit = -1;
     a->threads = 2;
     a->fps = 0; /* from the tracks file, else 30 */
+    a->smoothness = -1;
     a->neutral_first = 0, a->neutral_last = -1;
     *done = 0;
     for (int i = 1; i < argc; i++) {
@@ -118,6 +121,9 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
         } else if (!strcmp(s, "--no-proportions")) {
             a->no_proportions = 1;
             continue;
+        } else if (!strcmp(s, "--frame-by-frame")) {
+            a->frame_by_frame = 1;
+            continue;
         }
         if (!strcmp(s, "--clip"))
             slot = &a->clip;
@@ -134,7 +140,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
         else if (!strcmp(s, "--layout"))
             slot = &a->layout;
         else if (strcmp(s, "--unit") && strcmp(s, "--threads") && strcmp(s, "--fps") &&
-                 strcmp(s, "--neutral"))
+                 strcmp(s, "--neutral") && strcmp(s, "--smoothness") &&
+                 strcmp(s, "--calibration-frames"))
             return cli_fail("fit: unknown option '%s' (poise fit --help)", s);
         if (i + 1 >= argc) return cli_fail("fit: %s needs a value (poise fit --help)", s);
         const char *v = argv[++i];
@@ -149,6 +156,13 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             if (cli_parse_double("fit: --fps", v, &a->fps)) return -1;
             if (!(a->fps >= 0.1 && a->fps <= 1000))
                 return cli_fail("fit: --fps must be in [0.1, 1000] frames/s, not %s", v);
+        } else if (!strcmp(s, "--smoothness")) {
+            if (cli_parse_double("fit: --smoothness", v, &a->smoothness)) return -1;
+            if (!(a->smoothness >= 0 && a->smoothness <= 1e6))
+                return cli_fail("fit: --smoothness must be in [0, 1e6], not %s", v);
+        } else if (!strcmp(s, "--calibration-frames")) {
+            if (cli_parse_int("fit: --calibration-frames", v, 2, 100000, &a->calibration_frames))
+                return -1;
         } else if (!strcmp(s, "--neutral")) {
             char *end;
             long first = strtol(v, &end, 10), last = first;
@@ -413,6 +427,10 @@ static int fit_tracks_main(const fit_args *a) {
     double fps = a->fps > 0 ? a->fps : tracks.fps > 0 ? tracks.fps : 30;
     opt.fps = fps;
     opt.neutral_first = a->neutral_first, opt.neutral_end = a->neutral_last + 1;
+    opt.smooth_clip = !a->frame_by_frame;
+    if (a->smoothness >= 0) opt.smoothness = a->smoothness;
+    if (a->calibration_frames > 0) opt.calibration_frames = (int)a->calibration_frames;
+    opt.threads = (int)a->threads;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
         cli_fail("%s: %s", a->tracks, err.message);

@@ -159,10 +159,12 @@ typedef struct poise_eval_result {
 } poise_eval_result;
 
 /* Compares n poses of `test` (on test_body) with n poses of `truth` (on
- * truth_body), frame by frame. Fails when n < 1. */
+ * truth_body), frame by frame. frame_mm (n entries, may be NULL) receives
+ * each frame's mean point error (mm), which shows where a fit goes wrong.
+ * Fails when n < 1. */
 int poise_eval_poses(const poise_body *truth_body, const poise_pose *truth,
                      const poise_body *test_body, const poise_pose *test, int n,
-                     poise_eval_result *out, poise_error *err);
+                     poise_eval_result *out, double *frame_mm, poise_error *err);
 
 /* ---- AprilTag tracks ---- */
 
@@ -233,6 +235,14 @@ typedef struct poise_fit_tracks_options {
     int min_corners;
     /* Iteration cap per frame (default 20). */
     int max_iterations;
+    /* 1 (default): after the frame-by-frame tracking, solve the clip's poses
+     * jointly (poise_ceres_smooth_corners, in overlapping runs of frames), so
+     * each frame's smoothness sees the frames after it as well as before, and
+     * a gap is bridged by the motion on both sides. 0: the frame-by-frame
+     * result, gaps interpolated linearly. */
+    int smooth_clip;
+    /* Threads for the solves that can use several (0, default: every core). */
+    int threads;
 } poise_fit_tracks_options;
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *opt);

@@ -77,6 +77,9 @@ typedef struct poise_ceres_options {
      * lower final cost: from the layout the plain solve can stop in a wrong
      * basin. 0: the plain solve alone (a start already calibrated). */
     int second_start;
+    /* Threads for the multi-frame solves that can use them
+     * (poise_ceres_smooth_corners); 0 (default): every core. */
+    int threads;
 } poise_ceres_options;
 
 void poise_ceres_options_default(poise_ceres_options *opt);
@@ -159,6 +162,24 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
                             const poise_pose *prev1, const poise_pose *prev2, double smooth,
                             const poise_ceres_options *opt, poise_pose *pose, signed char *held,
                             poise_ceres_summary *summary, poise_error *err);
+
+/* The clip smoother: the poses of k consecutive frames solved jointly, minimising
+ * sum_i huber(|project(cam_i, X(pose_{frame_of[i]}) local_i) - px_i|^2) over
+ * their corners plus smooth^2 |x[f-1] - 2 x[f] + x[f+1]|^2 over every inner
+ * frame (the second difference of poise_ceres_fit_corners, root orientation
+ * through the change of its angular step), plus opt->damping towards the
+ * start and, with opt->hold_neck_twist, that solve's neck-twist rest prior.
+ * The first nconst frames are held as given (the end of the previous run, so
+ * that runs join smoothly). hold (k x 48 flags, may be NULL): DOFs held at
+ * their start (angles of a joint no tag of whose subtree is seen from there on
+ * to the run's end, which smoothness alone would extrapolate). Limits as an
+ * active set, as in poise_ceres_fit_markers. poses[k] in/out. Threads:
+ * opt->threads. 0 on success. */
+int poise_ceres_smooth_corners(const poise_body *body, const struct poise_camera *cameras,
+                               const poise_ceres_corner *corners, const int *frame_of, int n, int k,
+                               int nconst, const unsigned char *hold, double huber_px,
+                               double smooth, const poise_ceres_options *opt, poise_pose *poses,
+                               poise_ceres_summary *summary, poise_error *err);
 
 /* The bones both calibrations fit: those whose length moves a joint (lumbar,
  * spine, thorax, neck, clavicles, upper arms, forearms, pelvis halves, thighs,

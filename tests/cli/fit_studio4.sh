@@ -6,16 +6,16 @@
 #   poise track --decimate 1 (the foot tags are small) -> poise fit --tracks
 #   --neutral 0:3 (the scene starts from the neutral stance) -> poise eval.
 # Checked against the synthetic truth (measured figures in brackets):
-#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.89 mm];
-#   - joint-angle RMS <= 1.5 deg [0.89], segment directions <= 1.5 deg [0.30];
+#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.87 mm];
+#   - joint-angle RMS <= 1.5 deg [0.86], segment directions <= 1.5 deg [0.25];
 #   - every fitted tag placement within 3 mm of placements_true.json [max 2.3];
 #   - bone lengths: printed, bounded at 2 %. The issue's 1 % is NOT met by the
 #     neck (neck -> head) [-1.36 %; the other 15 within 0.6 %];
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
-#     and bounded at 4 mm. The issue's "grows by at most 50 %" is NOT met
-#     [1.95 mm, +119 %: the drop alone 1.20 mm (+35 %), the gaps alone 1.50 mm,
-#     their linear bridging over 1/3 s of motion; docs/fitting.md].
+#     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
+#     [1.75 mm, +101 %: the drop alone 1.14 mm (+31 %), the gaps alone 1.29 mm,
+#     bridged by the clip smoother over 1/3 s of motion; docs/fitting.md].
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_studio4
@@ -116,7 +116,7 @@ assert gaps <= flagged, sorted(gaps - flagged)
 growth = e["mpjpe_mm"] / base["mpjpe_mm"] - 1
 print("30%% dropped + three 10-frame gaps: MPJPE %.2f mm (all tracks %.2f mm, %+.0f %%), "
       "%d frames flagged" % (e["mpjpe_mm"], base["mpjpe_mm"], 100 * growth, len(flagged)))
-assert e["mpjpe_mm"] <= 4.0, e["mpjpe_mm"]
+assert e["mpjpe_mm"] <= 3.0, e["mpjpe_mm"]
 EOF
     else
         fail "fit of the dropped tracks: $(cat "$T/dropped.err")"

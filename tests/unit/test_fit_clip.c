@@ -89,8 +89,8 @@ static void test_canonical_refit(void) {
     CHECK(rc == 0, "fit failed: %s", err.message);
     if (!rc) {
         poise_eval_result ev;
-        CHECK(poise_eval_poses(&body, poses, &res.body, res.poses, NFRAMES, &ev, &err) == 0, "%s",
-              err.message);
+        CHECK(poise_eval_poses(&body, poses, &res.body, res.poses, NFRAMES, &ev, NULL, &err) == 0,
+              "%s", err.message);
         check_note("canonical refit: MPJPE %.4f mm (max %.4f), angle RMS %.4f deg, root %.4f mm, "
                    "marker median %.4f mm, %.1f iterations/frame, %.0f frames/s",
                    ev.mpjpe_mm, ev.max_error_mm, ev.angle_rms_deg, ev.root_pos_mm,
