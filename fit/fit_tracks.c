@@ -18,6 +18,7 @@
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
     o->calibration_frames = 120;
+    o->final_calibration_frames = 360;
     o->calibration_passes = 2;
     o->calibration_rounds = 3;
     o->fit_placements = 1;
@@ -510,7 +511,12 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
     int good = 0;
     for (int f = 0; f < T->nframes; f++)
         good += !flagged[f];
-    int k = T->opt->calibration_frames < good ? T->opt->calibration_frames : good;
+    /* The last pass, from a subject already near: more frames (see
+     * final_calibration_frames in poise/fit.h). */
+    int last_pass = T->pass + 1 >= T->opt->calibration_passes;
+    int want =
+        T->pass > 0 && last_pass ? T->opt->final_calibration_frames : T->opt->calibration_frames;
+    int k = want < good ? want : good;
     if (k < 2) return 0;
     /* Up to 3 frames of the neutral stance (spread over its range) join the
      * spread of the clip's frames. */

@@ -21,7 +21,8 @@ static const char fit_help[] =
     "usage: poise fit --clip SOURCE.bvh [--map PRESET|MAP.json] -o CANONICAL.bvh\n"
     "                 [--report R.json] [--unit U] [--threads N] [--no-offsets]\n"
     "       poise fit --tracks TRACKS.csv --rig RIG.json --layout LAYOUT.json\n"
-    "                 -o CLIP.bvh [--report R.json] [--fps F]\n"
+    "                 -o CLIP.bvh [--report R.json] [--fps F] [--neutral A:B]\n"
+    "                 [--calibration-frames N] [--smoothness W] [--frame-by-frame]\n"
     "\n"
     "Fits the canonical body (docs/canonical-body.md) with Ceres and writes it as a\n"
     "canonical-rig BVH with the input's frame count and frame time.\n"
@@ -53,6 +54,16 @@ static const char fit_help[] =
     "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement\n"
     "  --no-placements       keep the layout's nominal tag placements\n"
     "  --no-proportions      keep the height-scaled default bone lengths\n"
+    "  --calibration-frames N  frames of the first subject calibration, spread\n"
+    "                        over the clip (default 120); the last pass, started\n"
+    "                        near the answer, uses 3N. Time grows about linearly\n"
+    "  --smoothness W        weight of the second-difference prior: pixels of\n"
+    "                        residual per metre (or radian) of x[f-1] - 2 x[f] +\n"
+    "                        x[f+1] at 30 frames/s, times (fps/30)^2 at other\n"
+    "                        rates (default 5; 0: none)\n"
+    "  --frame-by-frame      skip the clip smoother: keep the frame-by-frame\n"
+    "                        tracking (each frame smoothed against the ones\n"
+    "                        before it only; gaps interpolated linearly)\n"
     "  --neutral A:B         frames A..B (0-based, inclusive) show the static\n"
     "                        trial: the performer stands still in the neutral\n"
     "                        pose (back and neck straight, shoulders relaxed,\n"
@@ -76,7 +87,9 @@ static const char fit_help[] =
     "                        bridged_joint_frames (a joint whose tags were all\n"
     "                        unseen, interpolated),\n"
     "                        body, placements, iterations, time_s\n"
-    "  --threads N           worker threads (default 2)\n"
+    "  --threads N           worker threads (default 2). --tracks: more than 1\n"
+    "                        lets the last digits vary from run to run (Ceres'\n"
+    "                        threaded sums); --threads 1 repeats bit for bit\n"
     "  -h, --help            this text\n"
     "\n"
     "examples:\n"
@@ -429,7 +442,10 @@ static int fit_tracks_main(const fit_args *a) {
     opt.neutral_first = a->neutral_first, opt.neutral_end = a->neutral_last + 1;
     opt.smooth_clip = !a->frame_by_frame;
     if (a->smoothness >= 0) opt.smoothness = a->smoothness;
-    if (a->calibration_frames > 0) opt.calibration_frames = (int)a->calibration_frames;
+    if (a->calibration_frames > 0) {
+        opt.calibration_frames = (int)a->calibration_frames;
+        opt.final_calibration_frames = 3 * (int)a->calibration_frames;
+    }
     opt.threads = (int)a->threads;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {

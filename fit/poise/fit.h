@@ -190,6 +190,14 @@ typedef struct poise_fit_tracks_options {
      * (studio4: ~12 s CPU per pass at 120). Too few leave weakly seen lengths
      * to the priors: 60 frames left the right forearm 1.9 % long there. */
     int calibration_frames;
+    /* Frames for the last calibration pass (default 360), which starts from
+     * the previous pass's subject, in its basin: more frames shrink what the
+     * choice of frames does to the subject. studio4 at 30 frames/s (706
+     * frames) with 120 / 240 / 360 / all frames in the last pass: MPJPE 0.87
+     * / 0.74 / 0.82 / 0.81 mm; with 30 % of the detections dropped plus
+     * 10-frame gaps (three draws) 1.75-1.98 mm at 120, 1.35-1.61 at 360.
+     * Costs about 4 s more at 360 there. */
+    int final_calibration_frames;
     /* Passes of (track every frame, calibrate): the second starts from poses
      * tracked with the first pass's subject, which leaves a wrong basin the
      * nominal layout's poses can start in (default 2; below 1 counts as 1). */

@@ -14,8 +14,11 @@
 #   poise fit --tracks with only what a user has (videos, rig, nominal layout):
 #   report keys, frame count, the frame time taken from the track file's fps,
 #   a loose MPJPE bound (the accuracy checks on the whole capture are
-#   cli.fit_studio4's); bad tracks (unknown tag, unknown camera, no detection, an
-#   inconsistent rig, a bad '# fps:') and bad --neutral ranges fail clearly.
+#   cli.fit_studio4's), eval's per_frame_mm (one per frame, averaging to the
+#   MPJPE), two fits with --threads 1 byte-identical; bad tracks (unknown tag,
+#   unknown camera, no detection, an inconsistent rig, a bad '# fps:'), bad
+#   --neutral ranges, a negative --smoothness and --calibration-frames 1 fail
+#   clearly.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_cli
 
 frames_of() { awk -F: '/^Frames/ {gsub(/[ \t\r]/, "", $2); print $2; exit}' "$1"; }
@@ -148,6 +151,7 @@ print("studio4 (24 frames of the range of motion): MPJPE %.1f mm, angle RMS %.2f
          len(r["flagged_frames"]), r["frames"] / r["time_s"]))
 assert e["mpjpe_mm"] <= 30.0, e["mpjpe_mm"]
 assert r["reprojection_rms_px"] < 2.0, r["reprojection_rms_px"]
+assert len(e["per_frame_mm"]) == 24 and abs(sum(e["per_frame_mm"]) / 24 - e["mpjpe_mm"]) < 1e-6
 EOF
         [ "$(frame_time_of "$S/fit.bvh")" = "$(frame_time_of "$S/truth.bvh")" ] && ok ||
             fail "frame time $(frame_time_of "$S/fit.bvh") is not the videos' $(frame_time_of "$S/truth.bvh")"
@@ -167,6 +171,17 @@ EOF
         --rig "$S/rig.json" --layout "$S/layout.json" --neutral 3:1 -o "$T/bad.bvh"
     expect_error "neutral with --no-placements" "neutral" "$POISE" fit --tracks "$S/tracks.csv" \
         --rig "$S/rig.json" --layout "$S/layout.json" --neutral 0:1 --no-placements -o "$T/bad.bvh"
+    expect_error "negative smoothness" "smoothness" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" --smoothness -1 -o "$T/bad.bvh"
+    expect_error "one calibration frame" "calibration-frames" "$POISE" fit --tracks \
+        "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" --calibration-frames 1 \
+        -o "$T/bad.bvh"
+    # --threads 1 repeats bit for bit (the help's promise).
+    for i in 1 2; do
+        "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
+            --threads 1 -o "$T/rep$i.bvh" 2>>"$T/rep.err" || fail "fit --threads 1: $(cat "$T/rep.err")"
+    done
+    cmp -s "$T/rep1.bvh" "$T/rep2.bvh" && ok || fail "two fits with --threads 1 differ"
     sed 's/^# frames: .*/&\n# fps: 0/' "$S/tracks.csv" >"$T/badfps.csv"
     expect_error "tracks with '# fps: 0'" "fps" "$POISE" fit --tracks "$T/badfps.csv" \
         --rig "$S/rig.json" --layout "$S/layout.json" -o "$T/bad.bvh"

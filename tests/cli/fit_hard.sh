@@ -9,9 +9,11 @@
 # find at least twice the detections of the defaults (measured 0.49 against 0.20
 # of the visible tags) with corner RMS <= 0.25 px on tags >= 20 px (0.14), no
 # corner more than 3 px off (max 2.4) and no id where no tag is. The fit's MPJPE
-# is printed and bounded at 80 mm (measured 63.5): the issue's 15 mm is NOT met;
-# the wrist tags are 6-8 px wide (under one pixel a code cell) and never decode,
-# so the hands and wrists carry most of the error (docs/tracking.md).
+# is printed and bounded at 80 mm (measured 64.5): the issue's 15 mm is NOT met
+# here; the wrist tags are 6-8 px wide (under one pixel a code cell) and never
+# decode, so the hands and wrists carry most of the error (docs/tracking.md).
+# At the scene's own 30 frames/s the whole clip fits to 13.5 mm
+# (bench/fit_tracks_hard.sh; its ~10 min render is too slow for the suite).
 # POISE_TEST_QUICK=1 (the sanitizer build): 12 frames, the pipeline and loose
 # bounds only.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_hard

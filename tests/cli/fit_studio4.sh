@@ -6,16 +6,16 @@
 #   poise track --decimate 1 (the foot tags are small) -> poise fit --tracks
 #   --neutral 0:3 (the scene starts from the neutral stance) -> poise eval.
 # Checked against the synthetic truth (measured figures in brackets):
-#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.87 mm];
-#   - joint-angle RMS <= 1.5 deg [0.86], segment directions <= 1.5 deg [0.25];
-#   - every fitted tag placement within 3 mm of placements_true.json [max 2.3];
-#   - bone lengths: printed, bounded at 2 %. The issue's 1 % is NOT met by the
-#     neck (neck -> head) [-1.36 %; the other 15 within 0.6 %];
+#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.82 mm];
+#   - joint-angle RMS <= 1.5 deg [0.85], segment directions <= 1.5 deg [0.24];
+#   - every fitted tag placement within 3 mm of placements_true.json [max 2.65];
+#   - every calibrated bone length within 1 % of the truth's [worst clavicle_r
+#     -0.88 %; -1.23 % before the last calibration pass took 360 frames];
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
-#     [1.75 mm, +101 %: the drop alone 1.14 mm (+31 %), the gaps alone 1.29 mm,
-#     bridged by the clip smoother over 1/3 s of motion; docs/fitting.md].
+#     [1.35 mm, +64 %; the gap frames alone, bridged by the clip smoother over
+#     1/3 s of fast motion, cost ~+48 %; docs/fitting.md].
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_studio4
@@ -80,9 +80,9 @@ assert e["mpjpe_mm"] <= 5.0, "MPJPE %.2f mm" % e["mpjpe_mm"]
 assert e["segment_dir_rms_deg"] <= 1.5, e["segment_dir_rms_deg"]
 assert e["angle_rms_deg"] <= 1.5, e["angle_rms_deg"]
 assert place[-1][0] <= 3.0, place[-3:]
-assert abs(bones[worst]) <= 2.0, (worst, bones[worst])
 print("bones over 1 %%: %s" % (", ".join("%s %+.2f %%" % (b, v) for b, v in bones.items()
                                        if abs(v) > 1.0) or "none"))
+assert abs(bones[worst]) <= 1.0, (worst, bones[worst])
 EOF
 else
     fail "fit --tracks: $(cat "$T/fit.err")"

@@ -1,0 +1,48 @@
+#!/bin/bash
+# Measurement of `poise fit --tracks` on the hard scene (3 cameras, strong
+# distortion, tags at 0.6 x size, noise, motion blur, JPEG) at its own 30
+# frames/s, the whole clip (604 frames): too slow for the test suite (the
+# render alone takes ~8 min on 2 cores; tests/cli/fit_hard.sh checks the first
+# 6 s at 10 frames/s instead, where the 0.8 shutter blurs 3x more and the small
+# limb tags decode half as often). Synthesised and tracked once into WORK_DIR
+# (kept for re-runs) with the small-tag tracking options, then fitted with
+# --neutral 0:1. Prints the fit's time, MPJPE, joint-angle RMS, the worst
+# joints and frames, and issue 6's hard target (MPJPE <= 15 mm).
+# Usage: bench/fit_tracks_hard.sh [POISE_BIN] [WORK_DIR]
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+P=${1:-${POISE_BIN:-$here/../build/tools/poise}}
+W=${2:-${TMPDIR:-/tmp}/poise-bench-fit-hard}
+S=$W/hard
+small="--decimate 1 --upsample 2 --min-white-black-diff 15 --follow 8 --refine-corners 1"
+mkdir -p "$W"
+if [ ! -s "$S/tracks.csv" ]; then
+    echo "synthesising and tracking hard at 30 frames/s into $S (~10 min)"
+    "$P" synth "$here/../data-synthetic/scenes/hard.json" -o "$S" --fps 30 --no-calibration \
+        >"$W/synth.log" 2>&1 || { cat "$W/synth.log"; exit 1; }
+    "$P" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi $small \
+        -o "$S/tracks.csv" >"$W/track.log" 2>&1 || { cat "$W/track.log"; exit 1; }
+fi
+echo "fit --tracks hard (30 frames/s, 3 cameras), load $(cut -d' ' -f1-3 /proc/loadavg)"
+TIMEFORMAT="%R %U %S"
+t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
+    --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" >/dev/null 2>"$W/fit.err"; } 2>&1) ||
+    { cat "$W/fit.err"; exit 1; }
+"$P" eval "$S/truth.bvh" "$W/fit.bvh" --json >"$W/eval.json" || exit 1
+/usr/bin/python3 - "$W/fit.json" "$W/eval.json" $t <<'EOF'
+import json, sys
+r, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+wall, cpu = float(sys.argv[3]), float(sys.argv[4]) + float(sys.argv[5])
+pj = e["per_joint_mm"]
+pf = e["per_frame_mm"]
+worst_j = sorted(pj, key=pj.get, reverse=True)[:5]
+worst_f = sorted(range(len(pf)), key=pf.__getitem__, reverse=True)[:5]
+print("  %d frames: %.1f s wall, %.1f s CPU (calibration %.1f s); reprojection %.3f px, "
+      "%d flagged" % (r["frames"], wall, cpu, r["calibration_time_s"], r["reprojection_rms_px"],
+                      len(r["flagged_frames"])))
+print("  MPJPE %.2f mm (max %.0f), joint-angle RMS %.2f deg, segment directions %.2f deg"
+      % (e["mpjpe_mm"], e["max_error_mm"], e["angle_rms_deg"], e["segment_dir_rms_deg"]))
+print("  worst joints: " + ", ".join("%s %.0f mm" % (j, pj[j]) for j in worst_j))
+print("  worst frames: " + ", ".join("%d (%.0f mm)" % (f, pf[f]) for f in worst_f))
+print("  issue 6 hard target, MPJPE <= 15 mm: %s" % ("met" if e["mpjpe_mm"] <= 15 else "NOT met"))
+EOF
