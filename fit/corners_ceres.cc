@@ -4,6 +4,9 @@
 // Jacobian, chained with poise_fk_jacobian: one code path for 1..N cameras.
 #include <algorithm>
 #include <cstring>
+#include <memory>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 #include "ceres_internal.hh"
@@ -408,7 +411,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.num_threads = poise_ceres::threads(o);
+    so.num_threads = 1; // repeatable: see poise_ceres_calibrate_subject
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())
@@ -578,81 +581,105 @@ extern "C" int poise_ceres_calibrate_subject(
         q[0] = q[1] = q[2] = 0;
         q[3] = placements[t].pos.x, q[4] = placements[t].pos.y, q[5] = placements[t].pos.z;
     }
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    ceres::HuberLoss loss(huber_px);
-    poise_body base = *body;
-    std::vector<CalibrationFrame> frames(k);
-    for (int f = 0; f < k; f++)
-        frames[f].base = &base, frames[f].q0 = q0[f];
-    for (int i = 0; i < n; i++) {
-        int f = frame_of[i], t = tag_of[i];
-        if (f < 0 || f >= k || t < 0 || t >= ntags)
+    for (int i = 0; i < n; i++)
+        if (frame_of[i] < 0 || frame_of[i] >= k || tag_of[i] < 0 || tag_of[i] >= ntags)
             return poise_error_set(err, "subject calibration: bad frame or tag index");
-        problem.AddResidualBlock(
-            new SubjectCornerCost(&frames[f], &cameras[corners[i].camera], corners[i], qt[t]),
-            huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len,
-            &tp[static_cast<size_t>(t) * 6]);
-    }
-    // The calibration frames' poses are not bounded by the joint limits (the
-    // tracking passes that make the clip are): Ceres projects a step onto the
-    // bounds, and with a frame's arm against a limit the projected steps kept
-    // failing until the step tolerance stopped the solve (studio4 at 10
-    // frames/s, 30 % of the detections dropped: stopped at cost 5,595, 360
-    // without bounds; MPJPE 6.5 -> 4.4 mm; no change with all detections).
-    const bool rest_prior = o.hold_neck_twist != 0;
-    for (int f = 0; f < k; f++) {
-        double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
-        if (!problem.HasParameterBlock(xf)) continue;
-        if (rest_prior) problem.AddResidualBlock(new RestPrior, nullptr, xf);
-        if (neutral && neutral[f])
+    ceres::HuberLoss loss(huber_px);
+    const poise_body base = *body;
+    // One start: its own copy of the parameters, frame caches and problem, so
+    // two starts can be solved at once on two threads.
+    struct Start {
+        std::vector<double> x, tp;
+        double len[kNB];
+        std::vector<CalibrationFrame> frames;
+        std::unique_ptr<ceres::Problem> problem;
+        std::vector<PlacementNominalPrior *> priors;
+        ceres::Solver::Summary s;
+        void scale_priors(double by) {
+            for (auto *p : priors)
+                p->scale(by);
+        }
+    };
+    auto build = [&](Start &S) {
+        S.x = x, S.tp = tp;
+        std::copy(len, len + kNB, S.len);
+        S.frames = std::vector<CalibrationFrame>(k);
+        for (int f = 0; f < k; f++)
+            S.frames[f].base = &base, S.frames[f].q0 = q0[f];
+        ceres::Problem::Options po;
+        po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+        S.problem.reset(new ceres::Problem(po));
+        ceres::Problem &problem = *S.problem;
+        for (int i = 0; i < n; i++) {
+            int f = frame_of[i], t = tag_of[i];
             problem.AddResidualBlock(
-                new ceres::NumericDiffCostFunction<NeutralPose, ceres::CENTRAL, kNeutralResiduals,
-                                                   POISE_DOF_COUNT>(
-                    new NeutralPose(&base, q0[f], kNeutralWeightPx)),
-                nullptr, xf);
-    }
-    std::vector<PlacementNominalPrior *> priors;
-    for (int t = 0; t < ntags; t++) {
-        double *q = &tp[static_cast<size_t>(t) * 6];
-        if (!problem.HasParameterBlock(q)) continue;
-        // exp(w) qt = nominal at w = log(nominal qt^-1) (to first order in the
-        // offset: the prior's rotation residual is w minus that).
-        poise_vec3 wl = quat_log(poise_quat_mul(nominal[t].rot, poise_quat_conj(qt[t])));
-        double wn[3] = {wl.x, wl.y, wl.z};
-        priors.push_back(new PlacementNominalPrior(wn, nominal[t].pos, prior_px / sigma_pos_m,
-                                                   prior_px / sigma_rot_rad));
-        problem.AddResidualBlock(priors.back(), nullptr, q);
-    }
-    // Lengths held to their start by 100 px per metre (0.5 px per 5 mm): a
-    // length and the placements of its child segment's tags along the bone
-    // are nearly a gauge, which joint motion alone resolves. 1000 px/m (the
-    // old weight, 30x the placements' prior) pinned every length at the start
-    // body; studio4 MPJPE 9.9 -> 8.9 mm over the whole motion (3 frames/s),
-    // 14.0 -> 13.7 mm on its first 24 frames; 33 px/m let one frame diverge.
-    add_length_prior(&problem, len, 100.0);
-    ceres::Solver::Options so;
-    poise_ceres::base_options(o, &so);
+                new SubjectCornerCost(&S.frames[f], &cameras[corners[i].camera], corners[i], qt[t]),
+                huber_px > 0 ? &loss : nullptr, &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT],
+                S.len, &S.tp[static_cast<size_t>(t) * 6]);
+        }
+        // The calibration frames' poses are not bounded by the joint limits
+        // (the tracking passes that make the clip are): Ceres projects a step
+        // onto the bounds, and with a frame's arm against a limit the
+        // projected steps kept failing until the step tolerance stopped the
+        // solve (studio4 at 10 frames/s, 30 % of the detections dropped:
+        // stopped at cost 5,595, 360 without bounds; MPJPE 6.5 -> 4.4 mm; no
+        // change with all detections).
+        for (int f = 0; f < k; f++) {
+            double *xf = &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+            if (!problem.HasParameterBlock(xf)) continue;
+            if (o.hold_neck_twist) problem.AddResidualBlock(new RestPrior, nullptr, xf);
+            if (neutral && neutral[f])
+                problem.AddResidualBlock(
+                    new ceres::NumericDiffCostFunction<NeutralPose, ceres::CENTRAL,
+                                                       kNeutralResiduals, POISE_DOF_COUNT>(
+                        new NeutralPose(&base, q0[f], kNeutralWeightPx)),
+                    nullptr, xf);
+        }
+        for (int t = 0; t < ntags; t++) {
+            double *q = &S.tp[static_cast<size_t>(t) * 6];
+            if (!problem.HasParameterBlock(q)) continue;
+            // exp(w) qt = nominal at w = log(nominal qt^-1) (to first order in
+            // the offset: the prior's rotation residual is w minus that).
+            poise_vec3 wl = quat_log(poise_quat_mul(nominal[t].rot, poise_quat_conj(qt[t])));
+            double wn[3] = {wl.x, wl.y, wl.z};
+            S.priors.push_back(new PlacementNominalPrior(wn, nominal[t].pos, prior_px / sigma_pos_m,
+                                                         prior_px / sigma_rot_rad));
+            problem.AddResidualBlock(S.priors.back(), nullptr, q);
+        }
+        // Lengths held to their start by 100 px per metre (0.5 px per 5 mm): a
+        // length and the placements of its child segment's tags along the
+        // bone are nearly a gauge, which joint motion alone resolves. 1000
+        // px/m (the old weight, 30x the placements' prior) pinned every length
+        // at the start body; studio4 MPJPE 9.9 -> 8.9 mm over the whole motion
+        // (3 frames/s), 14.0 -> 13.7 mm on its first 24 frames; 33 px/m let one
+        // frame diverge.
+        add_length_prior(&problem, S.len, 100.0);
+    };
     // Schur complement: the frames' poses (no residual joins two frames) are
     // eliminated frame by frame, leaving a dense system of the 16 lengths and
     // 6 per tag (172 unknowns on studio4). SPARSE_NORMAL_CHOLESKY on the whole
-    // problem spent ~45 % of the calibration forming and factoring J'J.
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.num_threads = poise_ceres::threads(o);
-    auto solve = [&](ceres::Solver::Summary *s) {
+    // problem spent ~45 % of the calibration forming and factoring J'J. One
+    // thread per solve: Ceres' threaded sums change order from run to run, and
+    // the 30-50 steps of a solve on dropped detections amplified that to
+    // 0.1 mm of MPJPE between two runs (1.35 vs 1.49 mm on studio4); the
+    // second start runs beside the first instead.
+    auto solve = [&](Start &S) {
+        ceres::Solver::Options so;
+        poise_ceres::base_options(o, &so);
+        so.linear_solver_type = ceres::DENSE_SCHUR;
+        so.num_threads = 1;
         auto *ordering = new ceres::ParameterBlockOrdering;
         for (int f = 0; f < k; f++) {
-            double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
-            if (problem.HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
+            double *xf = &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+            if (S.problem->HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
         }
-        ordering->AddElementToGroup(len, 1);
+        ordering->AddElementToGroup(S.len, 1);
         for (int t = 0; t < ntags; t++) {
-            double *q = &tp[static_cast<size_t>(t) * 6];
-            if (problem.HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
+            double *q = &S.tp[static_cast<size_t>(t) * 6];
+            if (S.problem->HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
         }
         so.linear_solver_ordering.reset(ordering);
-        ceres::Solve(so, &problem, s);
+        ceres::Solve(so, S.problem.get(), &S.s);
     };
     // Two starts of the same problem, the lower final cost kept. The plain solve
     // from the layout, and a continuation: a first solve with the placements
@@ -662,31 +689,43 @@ extern "C" int poise_ceres_calibrate_subject(
     // all slid 12-16 mm and its clavicle took +6.9 % (cost 304; from the true
     // placements 280), MPJPE 3.54 mm; continued 1.20 mm. hard's first 60
     // frames: continued 81.5 mm, plainly 64.1 mm. 100x was worse (3.8 mm).
-    const std::vector<double> x0 = x, tp0 = tp;
-    const std::vector<double> len0(len, len + kNB);
-    ceres::Solver::Summary s;
-    solve(&s);
-    if (!s.IsSolutionUsable())
-        return poise_error_set(err, "subject calibration: Ceres failed: %s", s.message.c_str());
+    Start plain, cont;
+    build(plain);
+    auto continuation = [&] {
+        cont.scale_priors(10.0);
+        solve(cont);
+        cont.scale_priors(0.1);
+        if (cont.s.IsSolutionUsable()) solve(cont);
+    };
     if (o.second_start) {
-        const std::vector<double> x1 = x, tp1 = tp;
-        const std::vector<double> len1(len, len + kNB);
-        x = x0, tp = tp0;
-        std::copy(len0.begin(), len0.end(), len);
-        for (auto *p : priors)
-            p->scale(10.0);
-        ceres::Solver::Summary s2;
-        solve(&s2);
-        for (auto *p : priors)
-            p->scale(0.1);
-        if (s2.IsSolutionUsable()) solve(&s2);
-        if (s2.IsSolutionUsable() && s2.final_cost < s.final_cost) {
-            s = s2;
-        } else {
-            x = x1, tp = tp1;
-            std::copy(len1.begin(), len1.end(), len);
+        build(cont);
+        bool together = poise_ceres::threads(o) >= 2;
+        std::thread beside;
+        if (together) {
+            try {
+                beside = std::thread(continuation);
+            } catch (const std::system_error &) {
+                together = false; // no thread to be had: one after the other
+            }
         }
+        solve(plain);
+        if (together)
+            beside.join();
+        else
+            continuation();
+    } else {
+        solve(plain);
     }
+    if (!plain.s.IsSolutionUsable())
+        return poise_error_set(err, "subject calibration: Ceres failed: %s",
+                               plain.s.message.c_str());
+    Start &best =
+        o.second_start && cont.s.IsSolutionUsable() && cont.s.final_cost < plain.s.final_cost
+            ? cont
+            : plain;
+    x = best.x, tp = best.tp;
+    std::copy(best.len, best.len + kNB, len);
+    const ceres::Solver::Summary &s = best.s;
     for (int f = 0; f < k; f++)
         params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);
     for (int i = 0; i < kNB; i++)

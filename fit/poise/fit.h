@@ -195,8 +195,8 @@ typedef struct poise_fit_tracks_options {
      * choice of frames does to the subject. studio4 at 30 frames/s (706
      * frames) with 120 / 240 / 360 / all frames in the last pass: MPJPE 0.87
      * / 0.74 / 0.82 / 0.81 mm; with 30 % of the detections dropped plus
-     * 10-frame gaps (three draws) 1.75-1.98 mm at 120, 1.35-1.61 at 360.
-     * Costs about 4 s more at 360 there. */
+     * 10-frame gaps (three draws) 1.75-1.98 mm at 120, 1.35-1.61 at 360 (threaded runs; one
+     * thread: 1.49 on the test's draw). Costs about 4 s more at 360 there. */
     int final_calibration_frames;
     /* Passes of (track every frame, calibrate): the second starts from poses
      * tracked with the first pass's subject, which leaves a wrong basin the
@@ -249,7 +249,9 @@ typedef struct poise_fit_tracks_options {
      * a gap is bridged by the motion on both sides. 0: the frame-by-frame
      * result, gaps interpolated linearly. */
     int smooth_clip;
-    /* Threads for the solves that can use several (0, default: every core). */
+    /* Threads (0, default: every core): with 2 or more the subject
+     * calibration's two starts run side by side. The result does not depend
+     * on it, bit for bit. */
     int threads;
 } poise_fit_tracks_options;
 

@@ -77,8 +77,10 @@ typedef struct poise_ceres_options {
      * lower final cost: from the layout the plain solve can stop in a wrong
      * basin. 0: the plain solve alone (a start already calibrated). */
     int second_start;
-    /* Threads for the multi-frame solves that can use them
-     * (poise_ceres_smooth_corners); 0 (default): every core. */
+    /* Threads (0, default: every core): with 2 or more,
+     * poise_ceres_calibrate_subject solves its two starts side by side. Every
+     * solve itself runs on one thread, so the results do not depend on it
+     * (Ceres' threaded sums change order from run to run). */
     int threads;
 } poise_ceres_options;
 
@@ -173,8 +175,8 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
  * that runs join smoothly). hold (k x 48 flags, may be NULL): DOFs held at
  * their start (angles of a joint no tag of whose subtree is seen from there on
  * to the run's end, which smoothness alone would extrapolate). Limits as an
- * active set, as in poise_ceres_fit_markers. poses[k] in/out. Threads:
- * opt->threads. 0 on success. */
+ * active set, as in poise_ceres_fit_markers. poses[k] in/out. One thread
+ * (repeatable). 0 on success. */
 int poise_ceres_smooth_corners(const poise_body *body, const struct poise_camera *cameras,
                                const poise_ceres_corner *corners, const int *frame_of, int n, int k,
                                int nconst, const unsigned char *hold, double huber_px,

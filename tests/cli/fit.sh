@@ -15,7 +15,7 @@
 #   report keys, frame count, the frame time taken from the track file's fps,
 #   a loose MPJPE bound (the accuracy checks on the whole capture are
 #   cli.fit_studio4's), eval's per_frame_mm (one per frame, averaging to the
-#   MPJPE), two fits with --threads 1 byte-identical; bad tracks (unknown tag,
+#   MPJPE), fits with --threads 1 and --threads 2 byte-identical; bad tracks (unknown tag,
 #   unknown camera, no detection, an inconsistent rig, a bad '# fps:'), bad
 #   --neutral ranges, a negative --smoothness and --calibration-frames 1 fail
 #   clearly.
@@ -176,12 +176,12 @@ EOF
     expect_error "one calibration frame" "calibration-frames" "$POISE" fit --tracks \
         "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" --calibration-frames 1 \
         -o "$T/bad.bvh"
-    # --threads 1 repeats bit for bit (the help's promise).
+    # The same result for any --threads, bit for bit (the help's promise).
     for i in 1 2; do
         "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-            --threads 1 -o "$T/rep$i.bvh" 2>>"$T/rep.err" || fail "fit --threads 1: $(cat "$T/rep.err")"
+            --threads $i -o "$T/rep$i.bvh" 2>>"$T/rep.err" || fail "fit --threads $i: $(cat "$T/rep.err")"
     done
-    cmp -s "$T/rep1.bvh" "$T/rep2.bvh" && ok || fail "two fits with --threads 1 differ"
+    cmp -s "$T/rep1.bvh" "$T/rep2.bvh" && ok || fail "fits with --threads 1 and 2 differ"
     sed 's/^# frames: .*/&\n# fps: 0/' "$S/tracks.csv" >"$T/badfps.csv"
     expect_error "tracks with '# fps: 0'" "fps" "$POISE" fit --tracks "$T/badfps.csv" \
         --rig "$S/rig.json" --layout "$S/layout.json" -o "$T/bad.bvh"

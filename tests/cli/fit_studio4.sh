@@ -14,8 +14,8 @@
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
-#     [1.35 mm, +64 %; the gap frames alone, bridged by the clip smoother over
-#     1/3 s of fast motion, cost ~+48 %; docs/fitting.md].
+#     [1.49 mm, +80 %; the gap frames alone, bridged by the clip smoother
+#     over 1/3 s of fast motion, cost ~+50 %; docs/fitting.md].
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_studio4
