@@ -23,17 +23,15 @@ frames=60
 [ "$quick" = 1 ] && frames=12
 S="$T/hard"
 small="--decimate 1 --upsample 2 --min-white-black-diff 15 --follow 8 --refine-corners 1"
-if ! "$POISE" synth "$SRC/data-synthetic/scenes/hard.json" -o "$S" --fps 10 --frames $frames \
-    --no-calibration >"$T/synth.out" 2>"$T/synth.err" ||
-    ! "$POISE" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi \
-        -o "$S/default.csv" >"$T/track0.out" 2>"$T/track.err" ||
-    ! "$POISE" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi $small \
-        -o "$S/tracks.csv" --report "$S/track.json" >"$T/track.out" 2>>"$T/track.err"; then
-    fail "synth/track: $(cat "$T/synth.err" "$T/track.err")"
+synth_and_track hard "--fps 10 --frames $frames" "$small --report $S/track.json" cam0 cam1 cam2
+# The same videos with the default options, for the recall comparison.
+if ! "$POISE" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi \
+    -o "$S/default.csv" >"$T/track0.out" 2>"$T/track0.err"; then
+    fail "track with the default options: $(cat "$T/track0.err")"
     echo "fit_hard: $checks passed, $fails failed"
     exit 1
 fi
-cat "$T/synth.out" "$T/track0.out" "$T/track.out"
+cat "$T/track0.out"
 
 $PY - "$S" "$quick" <<'EOF' && ok || fail "hard tracking against the truth"
 import json, math, sys

@@ -26,15 +26,7 @@ quick=${POISE_TEST_QUICK:-0}
 fps=10 neutral=0:1 # the first 0.1 s are within 0.6 deg of the neutral stance
 [ "$quick" = 1 ] && fps=3 neutral=0:0
 S="$T/mono"
-if ! "$POISE" synth "$SRC/data-synthetic/scenes/mono.json" -o "$S" --fps $fps \
-    --no-calibration >"$T/synth.out" 2>"$T/synth.err" ||
-    ! "$POISE" track --rig "$S/rig.json" "$S/front.avi" --decimate 1 -o "$S/tracks.csv" \
-        >"$T/track.out" 2>"$T/track.err"; then
-    fail "synth/track: $(cat "$T/synth.err" "$T/track.err")"
-    echo "fit_mono: $checks passed, $fails failed"
-    exit 1
-fi
-cat "$T/synth.out" "$T/track.out"
+synth_and_track mono "--fps $fps" "--decimate 1" front
 
 if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
     --neutral $neutral -o "$S/fit.bvh" --report "$S/fit.json" 2>"$T/fit.err" &&

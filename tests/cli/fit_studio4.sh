@@ -24,15 +24,7 @@ quick=${POISE_TEST_QUICK:-0}
 fps=30 neutral=0:3 # the first 0.1 s are within 0.6 deg of the neutral stance
 [ "$quick" = 1 ] && fps=3 neutral=0:0
 S="$T/studio4"
-if ! "$POISE" synth "$SRC/data-synthetic/scenes/studio4.json" -o "$S" --fps $fps \
-    --no-calibration >"$T/synth.out" 2>"$T/synth.err" ||
-    ! "$POISE" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi "$S"/cam3.avi \
-        --decimate 1 -o "$S/tracks.csv" >"$T/track.out" 2>"$T/track.err"; then
-    fail "synth/track: $(cat "$T/synth.err" "$T/track.err")"
-    echo "fit_studio4: $checks passed, $fails failed"
-    exit 1
-fi
-cat "$T/synth.out" "$T/track.out"
+synth_and_track studio4 "--fps $fps" "--decimate 1" cam0 cam1 cam2 cam3
 grep -q "^# fps: $fps$" "$S/tracks.csv" && ok || fail "the track file does not record '# fps: $fps'"
 
 fit() { # tracks, name
