@@ -137,9 +137,8 @@ inline void chain_projection(const double Jp[6], const double *Jw, int cols, dou
 
 // FK of the last parameter vector seen, shared by the per-corner residual blocks
 // of one pose block: FK runs once per evaluation, not per corner. Keyed on the
-// parameter values; the mutex lets Ceres evaluate blocks on several threads
-// (within one evaluation every block sees the same values, so once a thread
-// has filled the cache the others only read it).
+// parameter values, so any evaluation order is right; not locked: the solver
+// must run on one thread (num_threads = 1, which every solve here uses).
 struct FkCache {
     const poise_body *body = nullptr;
     poise_quat q0;
@@ -148,9 +147,7 @@ struct FkCache {
     poise_pose pose;
     poise_fk fk;
     double Jl[9];
-    std::mutex lock;
     const poise_fk &get(const double *p) {
-        std::lock_guard<std::mutex> g(lock);
         if (!valid || std::memcmp(p, x, sizeof x)) {
             std::memcpy(x, p, sizeof x);
             params_to_pose(p, q0, &pose);

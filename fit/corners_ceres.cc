@@ -252,9 +252,9 @@ bool is_ancestor_or_self(int a, int j) {
 
 // FK of one calibration frame at the last (pose, lengths) seen, shared by that
 // frame's corner blocks in both calibrations. Keyed on the parameter values, so
-// any evaluation order is right, and locked, so several threads may evaluate
-// (within one evaluation every block sees the same values: the first thread
-// to reach a frame fills it, the others read). A frame's blocks are
+// any evaluation order is right; not locked: the solver must run on one thread
+// (num_threads = 1; the two starts of poise_ceres_calibrate_subject each have
+// their own frames). A frame's blocks are
 // evaluated together (they are added frame by frame, and Schur elimination
 // groups them by frame), so FK runs about once per frame and evaluation
 // instead of once per corner (studio4: ~170 corners a frame).
@@ -267,9 +267,7 @@ struct CalibrationFrame {
     poise_vec3 dir[kNB];
     poise_pose pose;
     poise_fk fk;
-    std::mutex lock;
     void get(const double *p, const double *l) {
-        std::lock_guard<std::mutex> g(lock);
         if (valid && !std::memcmp(p, x, sizeof x) && !std::memcmp(l, len, sizeof len)) return;
         std::memcpy(x, p, sizeof x);
         std::memcpy(len, l, sizeof len);
@@ -411,7 +409,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.num_threads = 1; // repeatable: see poise_ceres_calibrate_subject
+    so.num_threads = 1; // CalibrationFrame: one evaluation at a time
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())

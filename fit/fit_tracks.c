@@ -79,6 +79,23 @@ static int frame_corners(const tracks_fit *T, int f, poise_ceres_corner *out) {
     return n;
 }
 
+/* Appends frame f's corners at out + n, each labelled `index` in frame_of
+ * (the frame's place in a multi-frame problem). Returns the new count. */
+static int append_frame_corners(const tracks_fit *T, int f, int index, poise_ceres_corner *out,
+                                int *frame_of, int n) {
+    int m = frame_corners(T, f, out + n);
+    for (int q = 0; q < m; q++)
+        frame_of[n + q] = index;
+    return n + m;
+}
+
+/* The second-difference weight at the clip's frame rate: smoothness is per
+ * (1/30 s)^2 of acceleration, so it scales with (fps / 30)^2. */
+static double smoothness_weight(const tracks_fit *T) {
+    double rate = T->opt->fps / 30.0;
+    return T->opt->smoothness * rate * rate;
+}
+
 /* ---- initialisation from the tags seen ---- */
 
 /* World positions of the 4 corners of one detection from its homography: the
@@ -200,9 +217,8 @@ static int solve_frame(tracks_fit *T, int f, const poise_pose *prev1, const pois
     o.hold_neck_twist = T->hold_neck_twist;
     o.function_tolerance = 1e-7;
     poise_ceres_summary s;
-    double rate = T->opt->fps > 0 ? T->opt->fps / 30.0 : 1.0;
     if (poise_ceres_fit_corners(&T->body, T->cams, T->corners, n, T->opt->huber_px, prev1, prev2,
-                                T->opt->smoothness * rate * rate, &o, pose, held, &s, err))
+                                smoothness_weight(T), &o, pose, held, &s, err))
         return poise_error_prefix(err, "frame %d", f);
     if (iterations) *iterations += s.iterations;
     return 0;
@@ -386,9 +402,7 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
     while (last >= 0 && flagged[last])
         last--;
     if (last - first < 2) return 0;
-    unsigned *mask = malloc(sizeof *mask * (size_t)T->nframes);
-    int *first_seen = malloc(sizeof *first_seen * POISE_JOINT_COUNT),
-        *last_seen = malloc(sizeof *last_seen * POISE_JOINT_COUNT);
+    int first_seen[POISE_JOINT_COUNT], last_seen[POISE_JOINT_COUNT];
     long maxn = 0;
     for (int f = first; f <= last; f++)
         maxn = 4 * T->count[f] > maxn ? 4 * T->count[f] : maxn;
@@ -397,16 +411,16 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
     int *frame_of = malloc(sizeof *frame_of * (size_t)(maxn > 0 ? maxn : 1));
     unsigned char *hold = malloc((size_t)(SMOOTH_RUN + 2) * POISE_DOF_COUNT);
     int rc = 0;
-    if (!mask || !first_seen || !last_seen || !corners || !frame_of || !hold) {
+    if (!corners || !frame_of || !hold) {
         rc = poise_error_set(err, "fit: out of memory");
         goto done;
     }
     for (int j = 0; j < POISE_JOINT_COUNT; j++)
         first_seen[j] = T->nframes, last_seen[j] = -1;
     for (int f = first; f <= last; f++) {
-        mask[f] = seen_joints(T, f);
+        unsigned seen = seen_joints(T, f);
         for (int j = 0; j < POISE_JOINT_COUNT; j++)
-            if (mask[f] >> j & 1) {
+            if (seen >> j & 1) {
                 if (first_seen[j] > f) first_seen[j] = f;
                 last_seen[j] = f;
             }
@@ -416,18 +430,13 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
     o.max_iterations = 50;
     o.function_tolerance = 1e-7;
     o.hold_neck_twist = T->hold_neck_twist;
-    o.threads = T->opt->threads;
-    double rate = T->opt->fps / 30.0;
     for (int s = first; s <= last && !rc; s += SMOOTH_STEP) {
         int a = s - first >= 2 ? s - 2 : first,
             e = s + SMOOTH_RUN < last + 1 ? s + SMOOTH_RUN : last + 1;
         int k = e - a, n = 0;
         memset(hold, 0, (size_t)k * POISE_DOF_COUNT);
         for (int f = a; f < e; f++) {
-            int m = frame_corners(T, f, corners + n);
-            for (int q = 0; q < m; q++)
-                frame_of[n + q] = f - a;
-            n += m;
+            n = append_frame_corners(T, f, f - a, corners, frame_of, n);
             for (int j = 1; j < POISE_JOINT_COUNT; j++) {
                 if (f >= first_seen[j] && f <= last_seen[j]) continue;
                 for (int axis = 0; axis < 3; axis++) {
@@ -437,12 +446,12 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
             }
         }
         rc = poise_ceres_smooth_corners(&T->body, T->cams, corners, frame_of, n, k, s - a, hold,
-                                        T->opt->huber_px, T->opt->smoothness * rate * rate, &o,
-                                        poses + a, NULL, err);
+                                        T->opt->huber_px, smoothness_weight(T), &o, poses + a, NULL,
+                                        err);
         if (e == last + 1) break;
     }
 done:
-    free(mask), free(first_seen), free(last_seen), free(corners), free(frame_of), free(hold);
+    free(corners), free(frame_of), free(hold);
     return rc;
 }
 
@@ -622,18 +631,13 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             /* Proportions with the poses, placements fixed. The corners' local
              * positions are in their joint frames, so they hold under new lengths. */
             int n = 0;
-            for (int i = 0; i < k; i++) {
-                int m = frame_corners(T, frames[i], all + n);
-                for (int q = 0; q < m; q++)
-                    frame_of[n + q] = i;
-                n += m;
-            }
+            for (int i = 0; i < k; i++)
+                n = append_frame_corners(T, frames[i], i, all, frame_of, n);
             poise_ceres_options o;
             poise_ceres_options_default(&o);
             o.max_iterations = 30;
             o.function_tolerance = 1e-7;
             o.hold_neck_twist = T->hold_neck_twist;
-            o.threads = T->opt->threads;
             rc = poise_ceres_calibrate_bones(&T->body, T->cams, all, frame_of, n, k,
                                              T->opt->huber_px, &o, cp, NULL, err);
         }

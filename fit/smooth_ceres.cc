@@ -155,8 +155,9 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
     // Sparse Cholesky of the block-banded normal equations (CGNR with a Jacobi
     // preconditioner took 2x as long on studio4's 120-frame runs).
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    // One thread: Ceres' threaded sums change order from run to run (and the
-    // Cholesky, most of the time, is single-threaded anyway).
+    // One thread: FkCache is not locked, and Ceres' threaded sums change order
+    // from run to run (the Cholesky, most of the time, is single-threaded
+    // anyway).
     so.num_threads = 1;
     ceres::Solver::Summary s;
     int iterations = 0;
