@@ -5,7 +5,10 @@
 # (kept for re-runs), then fitted RUNS times. Prints per run: frames, wall and
 # CPU seconds, the calibration's share (two passes of tracking + subject
 # calibration), the final tracking pass, and frames/s for the whole fit and for
-# the final pass alone; then MPJPE against the truth as a sanity check.
+# the final pass alone; then MPJPE against the truth as a sanity check. Then
+# the same tracks fitted with --subject (the subject the first run saved with
+# --save-subject): tracking without calibration, as for a later take of the
+# same performer.
 # Usage: bench/fit_tracks_studio4.sh [POISE_BIN] [WORK_DIR] [RUNS]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -24,7 +27,8 @@ echo "fit --tracks studio4 (10 frames/s, 4 cameras), load $(cut -d' ' -f1-3 /pro
 for r in $(seq 1 "$runs"); do
     TIMEFORMAT="%R %U %S"
     t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-        --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" >/dev/null 2>"$W/fit.err"; } 2>&1) ||
+        --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" --save-subject "$W/subject.json" \
+        >/dev/null 2>"$W/fit.err"; } 2>&1) ||
         { cat "$W/fit.err"; exit 1; }
     "$P" eval "$S/truth.bvh" "$W/fit.bvh" --json >"$W/eval.json" || exit 1
     /usr/bin/python3 - "$W/fit.json" "$W/eval.json" $t <<'EOF'
@@ -36,5 +40,19 @@ print("  %d frames: %.2f s wall, %.2f s CPU; calibration %.2f s, final tracking 
       "%.1f frames/s whole fit, %.0f frames/s tracking pass; MPJPE %.2f mm"
       % (r["frames"], wall, cpu, r["calibration_time_s"], track, r["frames"] / wall,
          r["frames"] / track, e["mpjpe_mm"]))
+EOF
+done
+for r in $(seq 1 "$runs"); do
+    TIMEFORMAT="%R %U %S"
+    t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --subject "$W/subject.json" \
+        -o "$W/fit_subject.bvh" --report "$W/fit_subject.json" >/dev/null 2>"$W/fit.err"; } 2>&1) ||
+        { cat "$W/fit.err"; exit 1; }
+    "$P" eval "$S/truth.bvh" "$W/fit_subject.bvh" --json >"$W/eval_subject.json" || exit 1
+    /usr/bin/python3 - "$W/fit_subject.json" "$W/eval_subject.json" $t <<'EOF'
+import json, sys
+r, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+wall, cpu = float(sys.argv[3]), float(sys.argv[4]) + float(sys.argv[5])
+print("  --subject (no calibration): %d frames: %.2f s wall, %.2f s CPU; %.1f frames/s; "
+      "MPJPE %.2f mm" % (r["frames"], wall, cpu, r["frames"] / wall, e["mpjpe_mm"]))
 EOF
 done

@@ -55,6 +55,8 @@ int poise_layout_alloc(poise_layout *l, int n, poise_error *err) {
 int poise_layout_copy(poise_layout *dst, const poise_layout *src, poise_error *err) {
     if (poise_layout_alloc(dst, src->ntags, err)) return -1;
     memcpy(dst->family, src->family, sizeof dst->family);
+    dst->has_body = src->has_body, dst->body_height_m = src->body_height_m;
+    memcpy(dst->bone_m, src->bone_m, sizeof dst->bone_m);
     if (src->ntags) memcpy(dst->tags, src->tags, sizeof *src->tags * (size_t)src->ntags);
     return 0;
 }
@@ -72,7 +74,49 @@ int poise_layout_find(const poise_layout *l, int id) {
 
 /* ---- JSON ---- */
 
-static const char *const layout_keys[] = {"family", "tags", NULL};
+static const char *const layout_keys[] = {"family", "tags", "body", NULL};
+static const char *const body_keys[] = {"height_m", "bones_m", NULL};
+
+int poise_layout_body(const poise_layout *l, poise_body *body, poise_error *err) {
+    if (!l->has_body) return poise_error_set(err, "the layout has no \"body\" (proportions)");
+    if (poise_body_init(body, l->body_height_m, err)) return -1;
+    for (int b = 0; b < POISE_BONE_COUNT; b++)
+        if (l->bone_m[b] > 0 && poise_body_set_length(body, b, l->bone_m[b], err)) return -1;
+    return 0;
+}
+
+void poise_layout_set_body(poise_layout *l, const poise_body *body) {
+    l->has_body = 1, l->body_height_m = body->height;
+    for (int b = 0; b < POISE_BONE_COUNT; b++)
+        l->bone_m[b] = poise_body_length(body, b);
+}
+
+/* The optional "body" object of a fitted subject into l. */
+static int parse_body(const poise_jdoc *doc, const json_t *root, poise_layout *l,
+                      poise_error *err) {
+    const json_t *body = NULL, *bones = NULL;
+    if (poise_jr_object(doc, root, "body", 0, &body, err)) return -1;
+    if (!body) return 0;
+    if (poise_jr_keys(doc, body, "body", body_keys, err) ||
+        poise_jr_number(doc, body, "height_m", 1, 0.5, 3.0, &l->body_height_m, err) ||
+        poise_jr_object(doc, body, "bones_m", 1, &bones, err))
+        return -1;
+    const char *key;
+    const json_t *value;
+    json_object_foreach((json_t *)bones, key, value) {
+        int bone = -1;
+        for (int b = 0; b < POISE_BONE_COUNT && bone < 0; b++)
+            if (!strcmp(key, poise_bone_name(b))) bone = b;
+        if (bone < 0)
+            return poise_jdoc_fail(doc, poise_jdoc_key_at(doc, bones, key), err,
+                                   "unknown bone '%s' (expected a canonical bone name: lumbar, "
+                                   "spine, thorax, neck, head, clavicle_l, upper_arm_l, ...)",
+                                   key);
+        if (poise_jr_number(doc, bones, key, 1, 1e-3, 2.0, &l->bone_m[bone], err)) return -1;
+    }
+    l->has_body = 1;
+    return 0;
+}
 static const char *const tag_keys[] = {"id", "segment", "size", "position", "normal", "up", NULL};
 
 int poise_layout_parse(const char *text, size_t len, const char *name, poise_layout *out,
@@ -155,6 +199,7 @@ int poise_layout_parse(const char *text, size_t len, const char *name, poise_lay
         l.tags[i].size = size;
         l.tags[i].pose = poise_layout_pose_from(pos, normal, up);
     }
+    if (parse_body(&doc, root, &l, err)) goto fail;
     poise_jdoc_free(&doc);
     *out = l;
     return 0;
@@ -240,7 +285,21 @@ char *poise_layout_format(const poise_layout *l, poise_error *err) {
                          num(a[5], n.z), num(a[6], u.x), num(a[7], u.y), num(a[8], u.z),
                          i + 1 < l->ntags ? "," : "");
     }
-    bad |= sb_printf(&b, "  ]\n}\n");
+    bad |= sb_printf(&b, "  ]%s\n", l->has_body ? "," : "");
+    if (l->has_body) {
+        char h[32], v[32];
+        bad |= sb_printf(&b, "  \"body\": {\"height_m\": %s, \"bones_m\": {",
+                         num(h, l->body_height_m));
+        int first = 1;
+        for (int k = 0; k < POISE_BONE_COUNT && !bad; k++)
+            if (l->bone_m[k] > 0) {
+                bad |= sb_printf(&b, "%s\n    \"%s\": %s", first ? "" : ",", poise_bone_name(k),
+                                 num(v, l->bone_m[k]));
+                first = 0;
+            }
+        bad |= sb_printf(&b, "}}\n");
+    }
+    bad |= sb_printf(&b, "}\n");
     if (bad) {
         free(b.s);
         poise_error_set(err, "layout: out of memory");

@@ -30,7 +30,17 @@
  *   joint frame; made orthogonal to normal on reading (Gram-Schmidt).
  * Tag frame (the renderer's and apriltag's estimate_tag_pose frame): origin at
  * the centre, +x = bitmap right = up x normal, +y = bitmap down = -up, +z = into
- * the tag = -normal. Unknown keys are errors with line and column. */
+ * the tag = -normal. Unknown keys are errors with line and column.
+ *
+ * A fitted subject (poise fit --save-subject) is a layout of the calibrated
+ * placements with one more key, the calibrated proportions:
+ *
+ *     "body": {"height_m": 1.684, "bones_m": {"lumbar": 0.0695, ...}}
+ *
+ * - height_m: the standing height the body's uncalibrated proportions scale
+ *   with (poise_body_init), metres in [0.5, 3].
+ * - bones_m: bone lengths by poise_bone_name, metres in (0, 2]; bones not named
+ *   keep height_m's defaults. */
 #ifndef POISE_LAYOUT_H
 #define POISE_LAYOUT_H
 
@@ -55,7 +65,18 @@ typedef struct poise_layout {
     char family[32]; /* "tag36h11" */
     int ntags;
     poise_layout_tag *tags; /* owned; free with poise_layout_free */
+    /* The optional "body" (a fitted subject): has_body set when present;
+     * bone_m[b] is 0 for a bone the file does not name. */
+    int has_body;
+    double body_height_m;
+    double bone_m[POISE_BONE_COUNT];
 } poise_layout;
+
+/* The subject's body: poise_body_init at body_height_m, then every named bone
+ * set to its length. Fails when the layout has no "body". */
+int poise_layout_body(const poise_layout *layout, poise_body *body, poise_error *err);
+/* Stores a body as the layout's "body": its height and all its bone lengths. */
+void poise_layout_set_body(poise_layout *layout, const poise_body *body);
 
 /* Tag pose from a centre, a face normal and an up direction (joint frame); see
  * the tag frame above. normal and up need not be unit or orthogonal; up must not

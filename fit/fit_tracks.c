@@ -17,6 +17,7 @@
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
+    o->body = NULL;
     o->calibration_frames = 120;
     o->final_calibration_frames = 360;
     o->calibration_passes = 2;
@@ -810,7 +811,10 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     T.hold_neck_twist = 1;
     for (int t = 0; t < ntags; t++)
         if (tags[t].joint == POISE_NECK) T.hold_neck_twist = 0;
-    if (poise_body_init(&T.body, opt.height, err)) goto done;
+    if (opt.body)
+        T.body = *opt.body;
+    else if (poise_body_init(&T.body, opt.height, err))
+        goto done;
     /* Detections by frame (counting sort, stable). */
     long maxc = 0;
     for (long d = 0; d < ndet; d++)

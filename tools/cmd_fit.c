@@ -23,6 +23,9 @@ static const char fit_help[] =
     "       poise fit --tracks TRACKS.csv --rig RIG.json --layout LAYOUT.json\n"
     "                 -o CLIP.bvh [--report R.json] [--fps F] [--neutral A:B]\n"
     "                 [--calibration-frames N] [--smoothness W] [--frame-by-frame]\n"
+    "                 [--save-subject SUBJECT.json]\n"
+    "       poise fit --tracks TRACKS.csv --rig RIG.json --subject SUBJECT.json\n"
+    "                 -o CLIP.bvh [--report R.json] [--fps F] [--smoothness W]\n"
     "\n"
     "Fits the canonical body (docs/canonical-body.md) with Ceres and writes it as a\n"
     "canonical-rig BVH with the input's frame count and frame time.\n"
@@ -38,6 +41,10 @@ static const char fit_help[] =
     "--tracks: see docs/fitting.md: tag corners from every camera, subject\n"
     "calibration (proportions, tag placements), tracking with a robust loss and\n"
     "smoothness; frames with too few observations are bridged and flagged.\n"
+    "A capture session calibrates once: --save-subject keeps the performer's\n"
+    "calibrated proportions and tag placements, and --subject tracks later takes\n"
+    "with them, without calibration (about 6x faster; a take with occlusions\n"
+    "then need not calibrate from its own gaps).\n"
     "\n"
     "options:\n"
     "  --clip SOURCE.bvh     a recorded clip, any rig\n"
@@ -52,6 +59,14 @@ static const char fit_help[] =
     "  --tracks TRACKS.csv   tag detections (poise track)\n"
     "  --rig RIG.json        the cameras (poise calibrate)\n"
     "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement\n"
+    "  --subject FILE        a subject saved by --save-subject (instead of\n"
+    "                        --layout): its tags, placements and proportions are\n"
+    "                        used as they are; no calibration, so --neutral,\n"
+    "                        --calibration-frames, --no-placements and\n"
+    "                        --no-proportions do not apply\n"
+    "  --save-subject FILE   write the fitted subject: the layout with the\n"
+    "                        calibrated placements plus \"body\" (height and bone\n"
+    "                        lengths); written atomically\n"
     "  --no-placements       keep the layout's nominal tag placements\n"
     "  --no-proportions      keep the height-scaled default bone lengths\n"
     "  --calibration-frames N  frames of the first subject calibration, spread\n"
@@ -94,13 +109,15 @@ static const char fit_help[] =
     "\n"
     "examples:\n"
     "  poise fit --clip walk.bvh -o walk_canonical.bvh --report walk_fit.json\n"
-    "  poise fit --tracks tracks.csv --rig rig.json --layout layout.json -o clip.bvh\n"
+    "  poise fit --tracks rom.csv --rig rig.json --layout layout.json --neutral 0:29\n"
+    "            -o rom.bvh --save-subject anna.json\n"
+    "  poise fit --tracks take2.csv --rig rig.json --subject anna.json -o take2.bvh\n"
     "\n"
     "Exit status 0 on success; on failure one line 'poise: error: ...' on stderr\n"
     "and no output file is written.\n";
 
 typedef struct fit_args {
-    const char *clip, *map, *out, *report, *tracks, *rig, *layout;
+    const char *clip, *map, *out, *report, *tracks, *rig, *layout, *subject, *save_subject;
     int unit; /* -1: detect */
     long threads;
     int no_offsets, no_placements, no_proportions, frame_by_frame;
@@ -152,6 +169,10 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             slot = &a->rig;
         else if (!strcmp(s, "--layout"))
             slot = &a->layout;
+        else if (!strcmp(s, "--subject"))
+            slot = &a->subject;
+        else if (!strcmp(s, "--save-subject"))
+            slot = &a->save_subject;
         else if (strcmp(s, "--unit") && strcmp(s, "--threads") && strcmp(s, "--fps") &&
                  strcmp(s, "--neutral") && strcmp(s, "--smoothness") &&
                  strcmp(s, "--calibration-frames"))
@@ -196,10 +217,16 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
     if (!a->clip == !a->tracks)
         return cli_fail("fit: give either --clip SOURCE.bvh or --tracks TRACKS.csv (poise fit "
                         "--help)");
-    if (a->tracks && (!a->rig || !a->layout))
-        return cli_fail("fit: --tracks needs --rig RIG.json and --layout LAYOUT.json");
-    if (a->clip && (a->rig || a->layout))
-        return cli_fail("fit: --rig and --layout go with --tracks, not --clip");
+    if (a->tracks && (!a->rig || !a->layout == !a->subject))
+        return cli_fail("fit: --tracks needs --rig RIG.json and either --layout LAYOUT.json or "
+                        "--subject SUBJECT.json");
+    if (a->clip && (a->rig || a->layout || a->subject || a->save_subject))
+        return cli_fail("fit: --rig, --layout, --subject and --save-subject go with --tracks, "
+                        "not --clip");
+    if (a->subject && (a->neutral_last >= a->neutral_first || a->calibration_frames ||
+                       a->no_placements || a->no_proportions))
+        return cli_fail("fit: --subject is calibrated already: --neutral, --calibration-frames, "
+                        "--no-placements and --no-proportions do not apply");
     if (a->clip && a->neutral_last >= a->neutral_first)
         return cli_fail("fit: --neutral goes with --tracks, not --clip");
     if (!a->out) return cli_fail("fit: missing -o OUTPUT.bvh (poise fit --help)");
@@ -341,6 +368,20 @@ static int fit_clip_main(const fit_args *a) {
     return rc;
 }
 
+/* The fitted subject: the layout with the calibrated placements and the body's
+ * proportions (data-synthetic/layout.h), for --subject on later takes. */
+static int save_subject(const char *path, const poise_layout *layout,
+                        const poise_fit_tracks_result *r, poise_error *err) {
+    poise_layout s;
+    if (poise_layout_copy(&s, layout, err)) return -1;
+    for (int t = 0; t < r->ntags && t < s.ntags; t++)
+        s.tags[t].pose = r->tags[t].pose;
+    poise_layout_set_body(&s, &r->body);
+    int rc = poise_layout_save(path, &s, err);
+    poise_layout_free(&s);
+    return rc;
+}
+
 static int write_tracks_report(const fit_args *a, const poise_rig *rig,
                                const poise_fit_tracks_result *r, const poise_fit_tag *nominal,
                                poise_error *err) {
@@ -396,7 +437,9 @@ static int fit_tracks_main(const fit_args *a) {
     poise_tracks tracks;
     memset(&tracks, 0, sizeof tracks);
     poise_rig rig = {0, NULL};
-    poise_layout layout = {{0}, 0, NULL};
+    poise_layout layout;
+    memset(&layout, 0, sizeof layout);
+    poise_body subject_body;
     poise_fit_detection *det = NULL;
     poise_fit_tag *tags = NULL;
     poise_fit_tracks_result res;
@@ -405,8 +448,18 @@ static int fit_tracks_main(const fit_args *a) {
     poise_clip_init(&out);
     int rc = 1;
     if (poise_tracks_load(a->tracks, &tracks, &err) || poise_rig_load(a->rig, &rig, &err) ||
-        poise_layout_load(a->layout, &layout, &err)) {
+        poise_layout_load(a->subject ? a->subject : a->layout, &layout, &err)) {
         cli_fail_err(&err);
+        goto done;
+    }
+    if (a->subject && !layout.has_body) {
+        cli_fail("fit: %s has no \"body\": not a subject file (poise fit --save-subject writes "
+                 "one; a layout goes with --layout)",
+                 a->subject);
+        goto done;
+    }
+    if (a->subject && poise_layout_body(&layout, &subject_body, &err)) {
+        cli_fail("fit: %s: %s", a->subject, err.message);
         goto done;
     }
     det = malloc(sizeof *det * (tracks.count ? tracks.count : 1));
@@ -447,6 +500,10 @@ static int fit_tracks_main(const fit_args *a) {
         opt.final_calibration_frames = 3 * (int)a->calibration_frames;
     }
     opt.threads = (int)a->threads;
+    if (a->subject) {
+        opt.body = &subject_body;
+        opt.fit_placements = opt.fit_proportions = 0;
+    }
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
         cli_fail("%s: %s", a->tracks, err.message);
@@ -454,7 +511,8 @@ static int fit_tracks_main(const fit_args *a) {
     }
     if (poise_canonical_clip_from_poses(&res.body, res.poses, res.nframes, 1.0 / fps, &out, &err) ||
         poise_bvh_write(a->out, &out, NULL, &err) ||
-        (a->report && write_tracks_report(a, &rig, &res, tags, &err))) {
+        (a->report && write_tracks_report(a, &rig, &res, tags, &err)) ||
+        (a->save_subject && save_subject(a->save_subject, &layout, &res, &err))) {
         cli_fail_err(&err);
         goto done;
     }

@@ -185,6 +185,11 @@ typedef struct poise_fit_tracks_options {
     /* Starting standing height, metres (default 1.70); the calibration scales
      * the body from there. */
     double height;
+    /* A subject calibrated before (poise fit --save-subject: proportions; the
+     * tags passed in then carry its calibrated placements), or NULL (default):
+     * the body of `height`. With fit_placements and fit_proportions both 0 the
+     * clip is tracked with it as it is, without calibration. */
+    const poise_body *body;
     /* Frames for subject calibration (default 120), spread over the frames with
      * enough observations (all of them when fewer). Cost grows about linearly
      * (studio4: ~12 s CPU per pass at 120). Too few leave weakly seen lengths

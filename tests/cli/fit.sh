@@ -15,7 +15,10 @@
 #   report keys, frame count, the frame time taken from the track file's fps,
 #   a loose MPJPE bound (the accuracy checks on the whole capture are
 #   cli.fit_studio4's), eval's per_frame_mm (one per frame, averaging to the
-#   MPJPE), fits with --threads 1 and --threads 2 byte-identical; bad tracks (unknown tag,
+#   MPJPE), fits with --threads 1 and --threads 2 byte-identical; --save-subject
+#   then --subject (no calibration) lands within 2 mm of the calibrated fit, and
+#   a plain layout as --subject, --subject with --neutral or with --layout, and
+#   --save-subject with --clip fail clearly; bad tracks (unknown tag,
 #   unknown camera, no detection, an inconsistent rig, a bad '# fps:'), bad
 #   --neutral ranges, a negative --smoothness and --calibration-frames 1 fail
 #   clearly.
@@ -134,7 +137,7 @@ if "$POISE" synth "$POISE_SOURCE_DIR/data-synthetic/scenes/studio4.json" -o "$S"
     "$POISE" track --rig "$S/rig.json" "$S/cam0.avi" "$S/cam1.avi" "$S/cam2.avi" "$S/cam3.avi" \
         --decimate 1 -o "$S/tracks.csv" 2>"$T/track.err"; then
     if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-        -o "$S/fit.bvh" --report "$S/fit.json" 2>"$T/fitt.err"; then
+        -o "$S/fit.bvh" --report "$S/fit.json" --save-subject "$S/subject.json" 2>"$T/fitt.err"; then
         ok
         "$POISE" eval "$S/truth.bvh" "$S/fit.bvh" --json >"$S/eval.json" 2>"$T/evalt.err" || fail "eval tracks fit"
         $PY - "$S/fit.json" "$S/eval.json" <<'EOF' && ok || fail "tracks fit report / accuracy"
@@ -158,6 +161,37 @@ EOF
     else
         fail "fit --tracks: $(cat "$T/fitt.err")"
     fi
+    # The saved subject: tracking with it, no calibration, lands where the
+    # calibrated fit did (the same subject, one tracking pass fewer).
+    if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --subject "$S/subject.json" \
+        -o "$S/fit_subject.bvh" --report "$S/fit_subject.json" 2>"$T/fits.err"; then
+        "$POISE" eval "$S/truth.bvh" "$S/fit_subject.bvh" --json >"$S/eval_subject.json" &&
+            "$POISE" eval "$S/fit.bvh" "$S/fit_subject.bvh" --json >"$S/eval_same.json" &&
+            $PY - "$S" <<'EOF' && ok || fail "fit --subject"
+import json, sys
+d = sys.argv[1]
+sub, cal = json.load(open(d + "/eval_subject.json")), json.load(open(d + "/eval.json"))
+same, r = json.load(open(d + "/eval_same.json")), json.load(open(d + "/fit_subject.json"))
+s = json.load(open(d + "/subject.json"))
+assert len(s["tags"]) == 26 and len(s["body"]["bones_m"]) == 21, s.keys()
+print("--subject: MPJPE %.2f mm (calibrated fit %.2f mm), %.2f mm from the calibrated fit, "
+      "calibration %.2f s" % (sub["mpjpe_mm"], cal["mpjpe_mm"], same["mpjpe_mm"],
+                               r["calibration_time_s"]))
+assert r["calibration_time_s"] == 0
+assert same["mpjpe_mm"] <= 2.0, same["mpjpe_mm"]
+assert sub["mpjpe_mm"] <= cal["mpjpe_mm"] + 1.0, (sub["mpjpe_mm"], cal["mpjpe_mm"])
+EOF
+    else
+        fail "fit --subject: $(cat "$T/fits.err")"
+    fi
+    expect_error "a layout as --subject" "body" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --subject "$S/layout.json" -o "$T/bad.bvh"
+    expect_error "--subject with --neutral" "calibrated already" "$POISE" fit --tracks \
+        "$S/tracks.csv" --rig "$S/rig.json" --subject "$S/subject.json" --neutral 0:1 -o "$T/bad.bvh"
+    expect_error "--subject and --layout" "either" "$POISE" fit --tracks "$S/tracks.csv" \
+        --rig "$S/rig.json" --layout "$S/layout.json" --subject "$S/subject.json" -o "$T/bad.bvh"
+    expect_error "--save-subject with --clip" "save-subject" "$POISE" fit --clip "$WALK" \
+        --save-subject "$T/s.json" -o "$T/bad.bvh"
     # Bad tracks.
     head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),([0-9]+),[0-9]+,/\1,\2,999,/' >"$T/badtag.csv"
     expect_error "unknown tag" "999" "$POISE" fit --tracks "$T/badtag.csv" --rig "$S/rig.json" \

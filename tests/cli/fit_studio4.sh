@@ -15,7 +15,14 @@
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
 #     [1.49 mm, +80 %; the gap frames alone, bridged by the clip smoother
-#     over 1/3 s of fast motion, cost ~+50 %; docs/fitting.md].
+#     over 1/3 s of fast motion, cost ~+50 %; docs/fitting.md];
+#   - the capture-session workflow: the subject saved from the full fit
+#     (--save-subject) tracks two takes (--subject, no calibration): the
+#     dropped tracks above (bounded at 3 mm) [1.32 mm, +60 %], and 30 % dropped
+#     plus three 10-frame gaps per tag, each tag hidden from every camera
+#     while the others are seen: MPJPE grows by at most 50 % [0.92 mm, +11 %].
+#     Self-calibrated, that take gives 1.69 mm (+106 %: the calibration lands
+#     in a wrong minimum, clavicle_l +3.9 %; docs/fitting.md), not checked.
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_studio4
@@ -27,12 +34,15 @@ S="$T/studio4"
 synth_and_track studio4 "--fps $fps" "--decimate 1" cam0 cam1 cam2 cam3
 grep -q "^# fps: $fps$" "$S/tracks.csv" && ok || fail "the track file does not record '# fps: $fps'"
 
-fit() { # tracks, name
-    "$POISE" fit --tracks "$1" --rig "$S/rig.json" --layout "$S/layout.json" --neutral $neutral \
-        -o "$S/$2.bvh" --report "$S/$2.json" 2>"$T/$2.err" &&
-        "$POISE" eval "$S/truth.bvh" "$S/$2.bvh" --json >"$S/$2.eval.json" 2>>"$T/$2.err"
+fit() { # tracks, name, more options...
+    local tracks=$1 name=$2
+    shift 2
+    "$POISE" fit --tracks "$tracks" --rig "$S/rig.json" "$@" -o "$S/$name.bvh" \
+        --report "$S/$name.json" 2>"$T/$name.err" &&
+        "$POISE" eval "$S/truth.bvh" "$S/$name.bvh" --json >"$S/$name.eval.json" 2>>"$T/$name.err"
 }
-if fit "$S/tracks.csv" fit; then
+calibrated=(--layout "$S/layout.json" --neutral $neutral)
+if fit "$S/tracks.csv" fit "${calibrated[@]}" --save-subject "$S/subject.json"; then
     ok
     $PY - "$S" "$quick" <<'EOF' && ok || fail "studio4 accuracy"
 import json, math, sys
@@ -96,7 +106,7 @@ with open(sys.argv[2], "w") as out:
             continue
         out.write(line)
 EOF
-    if fit "$S/dropped.csv" dropped; then
+    if fit "$S/dropped.csv" dropped "${calibrated[@]}"; then
         $PY - "$S" <<'EOF' && ok || fail "dropped detections"
 import json, sys
 d = sys.argv[1]
@@ -112,6 +122,50 @@ assert e["mpjpe_mm"] <= 3.0, e["mpjpe_mm"]
 EOF
     else
         fail "fit of the dropped tracks: $(cat "$T/dropped.err")"
+    fi
+
+    # The capture-session workflow: the subject calibrated on the full take
+    # (--save-subject above), then takes tracked with it (--subject, no
+    # calibration). Two takes: the dropped tracks above, and 30 % dropped plus
+    # three 10-frame gaps per tag (a tag hidden from every camera while the
+    # others are seen: occlusion).
+    $PY - "$S/tracks.csv" "$S/occluded.csv" <<'EOF'
+import random, sys
+rows = open(sys.argv[1]).read().splitlines(True)
+data = [l for l in rows if not (l.startswith("#") or l.startswith("frame"))]
+last = max(int(l.split(",")[0]) for l in data)
+tags = sorted({int(l.split(",")[2]) for l in data})
+gaps = random.Random(103)
+hidden = {t: [gaps.randrange(0, last - 9) for _ in range(3)] for t in tags}
+random.seed(3)
+with open(sys.argv[2], "w") as out:
+    for line in rows:
+        if not (line.startswith("#") or line.startswith("frame")):
+            w = line.split(",")
+            f, t = int(w[0]), int(w[2])
+            if random.random() < 0.3 or any(s <= f < s + 10 for s in hidden[t]):
+                continue
+        out.write(line)
+EOF
+    if fit "$S/dropped.csv" dropped_subject --subject "$S/subject.json" &&
+        fit "$S/occluded.csv" occluded_subject --subject "$S/subject.json"; then
+        $PY - "$S" <<'EOF' && ok || fail "takes tracked with the saved subject"
+import json, sys
+d = sys.argv[1]
+base = json.load(open(d + "/fit.eval.json"))["mpjpe_mm"]
+for name, what in (("dropped_subject", "30 % dropped + three 10-frame gaps (all cameras)"),
+                   ("occluded_subject", "30 % dropped + three 10-frame gaps per tag")):
+    e, r = json.load(open(d + "/%s.eval.json" % name)), json.load(open(d + "/%s.json" % name))
+    print("--subject, %s: MPJPE %.2f mm (%+.0f %% on the calibrated fit of all tracks), %.1f s"
+          % (what, e["mpjpe_mm"], 100 * (e["mpjpe_mm"] / base - 1), r["time_s"]))
+    assert r["calibration_time_s"] == 0
+occluded = json.load(open(d + "/occluded_subject.eval.json"))["mpjpe_mm"]
+dropped = json.load(open(d + "/dropped_subject.eval.json"))["mpjpe_mm"]
+assert occluded <= 1.5 * base, (occluded, base)
+assert dropped <= 3.0, dropped
+EOF
+    else
+        fail "fit --subject: $(cat "$T/dropped_subject.err" "$T/occluded_subject.err" 2>/dev/null)"
     fi
 fi
 

@@ -5,7 +5,8 @@
  * layout empty; a success has unique ids, known joints, sizes > 0 and finite
  * placements with a unit normal, and survives a format -> parse round trip with
  * the same tags (ids, joints, family) and placements within the format's 10
- * significant digits. */
+ * significant digits; a subject's "body" survives it too (height, every bone),
+ * and poise_layout_body builds a body from it. */
 #include "fuzz_util.h"
 #include "layout.h"
 
@@ -45,6 +46,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             !layout_close_to(a->pose.pos.y, b->pose.pos.y) ||
             !layout_close_to(a->pose.pos.z, b->pose.pos.z))
             abort();
+    }
+    if (back.has_body != lay.has_body) abort();
+    if (lay.has_body) {
+        if (!(lay.body_height_m >= 0.5 && lay.body_height_m <= 3)) abort();
+        if (!layout_close_to(lay.body_height_m, back.body_height_m)) abort();
+        for (int b = 0; b < POISE_BONE_COUNT; b++)
+            if (!layout_close_to(lay.bone_m[b], back.bone_m[b])) abort();
+        poise_body body;
+        if (poise_layout_body(&lay, &body, &err)) abort();
     }
     poise_layout_free(&back);
     poise_layout_free(&lay);
