@@ -57,10 +57,11 @@ typedef struct tracks_fit {
     long *order;
     const poise_fit_tracks_options *opt;
     poise_body body;
-    poise_ceres_corner *corners; /* scratch, 4 * max detections per frame */
-    int neutral_used;            /* neutral-stance frames in the last calibration */
-    int pass;                    /* calibration pass, 0-based */
-    int hold_neck_twist;         /* no layout tag on the neck: poise_ceres_options */
+    poise_ceres_corner *corners;  /* scratch, 4 * max detections per frame */
+    poise_ceres_corner *corners2; /* the same for the second half's tracking */
+    int neutral_used;             /* neutral-stance frames in the last calibration */
+    int pass;                     /* calibration pass, 0-based */
+    int hold_neck_twist;          /* no layout tag on the neck: poise_ceres_options */
 } tracks_fit;
 
 static int frame_corners(const tracks_fit *T, int f, poise_ceres_corner *out) {
@@ -207,10 +208,10 @@ done:
 /* ---- tracking ---- */
 
 /* Solves frame f from *pose (in/out). prev1/prev2 for smoothness may be NULL. */
-static int solve_frame(tracks_fit *T, int f, const poise_pose *prev1, const poise_pose *prev2,
-                       int cold, poise_pose *pose, signed char *held, int *iterations,
-                       poise_error *err) {
-    int n = frame_corners(T, f, T->corners);
+static int solve_frame(tracks_fit *T, poise_ceres_corner *buf, int f, const poise_pose *prev1,
+                       const poise_pose *prev2, int cold, poise_pose *pose, signed char *held,
+                       int *iterations, poise_error *err) {
+    int n = frame_corners(T, f, buf);
     poise_ceres_options o;
     poise_ceres_options_default(&o);
     o.max_iterations = cold ? 100 : T->opt->max_iterations;
@@ -218,24 +219,24 @@ static int solve_frame(tracks_fit *T, int f, const poise_pose *prev1, const pois
     o.hold_neck_twist = T->hold_neck_twist;
     o.function_tolerance = 1e-7;
     poise_ceres_summary s;
-    if (poise_ceres_fit_corners(&T->body, T->cams, T->corners, n, T->opt->huber_px, prev1, prev2,
+    if (poise_ceres_fit_corners(&T->body, T->cams, buf, n, T->opt->huber_px, prev1, prev2,
                                 smoothness_weight(T), &o, pose, held, &s, err))
         return poise_error_prefix(err, "frame %d", f);
     if (iterations) *iterations += s.iterations;
     return 0;
 }
 
-static double frame_rms(tracks_fit *T, int f, const poise_pose *pose) {
-    int n = frame_corners(T, f, T->corners);
+static double frame_rms(tracks_fit *T, poise_ceres_corner *buf, int f, const poise_pose *pose) {
+    int n = frame_corners(T, f, buf);
     poise_fk fk;
     poise_fk_compute(&T->body, pose, &fk);
     double ss = 0;
     for (int i = 0; i < n; i++) {
         double px[2];
-        poise_vec3 w = poise_xform_apply(fk.joint[T->corners[i].joint], T->corners[i].local);
-        poise_camera_project(&T->cams[T->corners[i].camera], w, px, NULL);
-        ss += (px[0] - T->corners[i].px[0]) * (px[0] - T->corners[i].px[0]) +
-              (px[1] - T->corners[i].px[1]) * (px[1] - T->corners[i].px[1]);
+        poise_vec3 w = poise_xform_apply(fk.joint[buf[i].joint], buf[i].local);
+        poise_camera_project(&T->cams[buf[i].camera], w, px, NULL);
+        ss += (px[0] - buf[i].px[0]) * (px[0] - buf[i].px[0]) +
+              (px[1] - buf[i].px[1]) * (px[1] - buf[i].px[1]);
     }
     return n ? sqrt(ss / n) : INFINITY;
 }
@@ -258,11 +259,12 @@ static unsigned seen_joints(const tracks_fit *T, int f) {
  * reprojection wins. The smoothness prediction holds unobserved joints at the
  * previous frame instead of extrapolating them (a hand out of view keeps
  * still rather than swing on). */
-static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
-                      int have_prior, long *iters, poise_error *err) {
+static int track_frames(tracks_fit *T, poise_ceres_corner *buf, poise_pose *poses,
+                        const unsigned char *flagged, int have_prior, int from, int to, long *iters,
+                        poise_error *err) {
     int last = -1, prev_ok = 0;
     signed char held[POISE_DOF_COUNT] = {0};
-    for (int f = 0; f < T->nframes; f++) {
+    for (int f = from; f < to; f++) {
         if (flagged[f]) {
             prev_ok = 0;
             continue;
@@ -272,14 +274,14 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
             poise_pose a, prior = poses[f];
             if (init_frame(T, f, &a, err)) return -1;
             memset(held, 0, sizeof held);
-            if (solve_frame(T, f, NULL, NULL, 1, &a, held, &it, err)) return -1;
-            double best = frame_rms(T, f, &a);
+            if (solve_frame(T, buf, f, NULL, NULL, 1, &a, held, &it, err)) return -1;
+            double best = frame_rms(T, buf, f, &a);
             for (int c = 0; c < 2; c++) {
                 if (c == 0 ? last < 0 : !have_prior) continue;
                 poise_pose b = c == 0 ? poses[last] : prior;
                 signed char hb[POISE_DOF_COUNT] = {0};
-                if (solve_frame(T, f, NULL, NULL, 1, &b, hb, &it, err)) return -1;
-                double rb = frame_rms(T, f, &b);
+                if (solve_frame(T, buf, f, NULL, NULL, 1, &b, hb, &it, err)) return -1;
+                double rb = frame_rms(T, buf, f, &b);
                 if (rb < best) best = rb, a = b, memcpy(held, hb, sizeof held);
             }
             poses[f] = a;
@@ -299,8 +301,8 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
                             if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
                         }
             }
-            if (solve_frame(T, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0, &poses[f],
-                            held, &it, err))
+            if (solve_frame(T, buf, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0,
+                            &poses[f], held, &it, err))
                 return -1;
             prev_ok = last == f - 1 ? prev_ok + 1 : 1;
         }
@@ -308,6 +310,87 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
         last = f;
     }
     return 0;
+}
+
+/* The clip's two halves tracked side by side, each from its own first
+ * frame (initialised from its tags like the frame after a gap); a clip
+ * shorter than TRACK_HALF_MIN frames in one piece. The same halves for any
+ * number of threads, so the same result. */
+enum { TRACK_HALF_MIN = 120 };
+typedef struct track_half {
+    tracks_fit *T;
+    poise_ceres_corner *buf;
+    poise_pose *poses;
+    const unsigned char *flagged;
+    int have_prior, from, to;
+    long iters;
+    poise_error err;
+} track_half;
+
+static int track_half_task(void *ctx, int i) {
+    track_half *h = &((track_half *)ctx)[i];
+    return track_frames(h->T, h->buf, h->poses, h->flagged, h->have_prior, h->from, h->to,
+                        &h->iters, &h->err);
+}
+
+/* After the halves: the second half's first frames again, warm from the
+ * first half's last ones as one pass over the clip would track them, until a
+ * frame comes out where the second half had it (every DOF within
+ * SEAM_AGREE): from there on the two agree. The second half's own start,
+ * from its tags only, can take another basin (mono, one camera: MPJPE 5.77
+ * -> 6.67 mm without this, 6.18 mm with it, 5.77 mm in one piece; studio4
+ * unchanged). Stops at a flagged frame. */
+#define SEAM_AGREE 1e-3
+static int repair_seam(tracks_fit *T, poise_pose *poses, const unsigned char *flagged, int mid,
+                       long *iters, poise_error *err) {
+    signed char held[POISE_DOF_COUNT] = {0};
+    for (int f = mid; f < T->nframes && !flagged[f] && !flagged[f - 1]; f++) {
+        poise_pose x = poses[f - 1], p2;
+        int smooth = f >= 2 && !flagged[f - 2];
+        if (smooth) {
+            unsigned seen = seen_joints(T, f);
+            p2 = poses[f - 2];
+            for (int j = 1; j < POISE_JOINT_COUNT; j++)
+                if (!(seen >> j & 1))
+                    for (int axis = 0; axis < 3; axis++) {
+                        int d = poise_joint_dof(j, axis);
+                        if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
+                    }
+        }
+        int it = 0;
+        if (solve_frame(T, T->corners, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0, &x,
+                        held, &it, err))
+            return -1;
+        *iters += it;
+        double a[POISE_DOF_COUNT], b[POISE_DOF_COUNT], worst = 0;
+        poise_pose_to_dofs(&x, a), poise_pose_to_dofs(&poses[f], b);
+        for (int d = 0; d < POISE_DOF_COUNT; d++)
+            worst = fmax(worst, fabs(a[d] - b[d]));
+        poses[f] = x;
+        if (worst < SEAM_AGREE) break;
+    }
+    return 0;
+}
+
+static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
+                      int have_prior, long *iters, poise_error *err) {
+    if (T->nframes < TRACK_HALF_MIN)
+        return track_frames(T, T->corners, poses, flagged, have_prior, 0, T->nframes, iters, err);
+    track_half h[2];
+    memset(h, 0, sizeof h);
+    int mid = T->nframes / 2;
+    for (int i = 0; i < 2; i++) {
+        h[i].T = T, h[i].poses = poses, h[i].flagged = flagged, h[i].have_prior = have_prior;
+        h[i].from = i ? mid : 0, h[i].to = i ? T->nframes : mid;
+    }
+    h[0].buf = T->corners, h[1].buf = T->corners2;
+    int threads = T->opt->threads > 0 ? T->opt->threads : fit_cores();
+    if (fit_parallel_for(2, threads, track_half_task, h)) {
+        *err = h[0].err.message[0] ? h[0].err : h[1].err;
+        return -1;
+    }
+    *iters += h[0].iters + h[1].iters;
+    return repair_seam(T, poses, flagged, mid, iters, err);
 }
 
 /* Frames without a solve: interpolated between the nearest solved frames (root
@@ -387,14 +470,89 @@ static long bridge_unseen_joints(tracks_fit *T, poise_pose *poses, const unsigne
 
 /* ---- the clip smoother ---- */
 
+enum { SMOOTH_RUN = 120, SMOOTH_STEP = 100, SMOOTH_SEAM = 60 };
+
+/* One chain of runs: its scratch buffers, and the clip's frames it smooths. */
+typedef struct smooth_chain {
+    tracks_fit *T;
+    poise_pose *poses; /* poses[f - pose0] is clip frame f's */
+    int pose0;
+    int from, end; /* runs start at from and stop at end (exclusive) */
+    int lo;        /* frames before from that may be held: from - 2 >= lo */
+    int hold_end;  /* hold the last 2 frames before end as given */
+    const int *first_seen, *last_seen;
+    poise_ceres_corner *corners;
+    int *frame_of;
+    unsigned char *hold;
+    poise_error err;
+} smooth_chain;
+
+static int smooth_chain_alloc(smooth_chain *c, tracks_fit *T, long maxn) {
+    memset(c, 0, sizeof *c);
+    c->T = T;
+    c->corners = malloc(sizeof *c->corners * (size_t)(maxn > 0 ? maxn : 1));
+    c->frame_of = malloc(sizeof *c->frame_of * (size_t)(maxn > 0 ? maxn : 1));
+    c->hold = malloc((size_t)(SMOOTH_RUN + 4) * POISE_DOF_COUNT);
+    return c->corners && c->frame_of && c->hold ? 0 : -1;
+}
+
+static void smooth_chain_free(smooth_chain *c) {
+    free(c->corners), free(c->frame_of), free(c->hold);
+}
+
+/* Runs of SMOOTH_RUN frames from c->from, each held at the 2 frames before it,
+ * up to c->end. */
+static int smooth_chain_run(smooth_chain *c) {
+    tracks_fit *T = c->T;
+    poise_ceres_options o;
+    poise_ceres_options_default(&o);
+    o.max_iterations = 50;
+    o.function_tolerance = 1e-7;
+    o.hold_neck_twist = T->hold_neck_twist;
+    for (int s = c->from; s < c->end; s += SMOOTH_STEP) {
+        int a = s - c->lo >= 2 ? s - 2 : c->lo,
+            e = s + SMOOTH_RUN < c->end ? s + SMOOTH_RUN : c->end;
+        int k = e - a, n = 0;
+        memset(c->hold, 0, (size_t)k * POISE_DOF_COUNT);
+        for (int f = a; f < e; f++) {
+            n = append_frame_corners(T, f, f - a, c->corners, c->frame_of, n);
+            unsigned char *h = c->hold + (size_t)(f - a) * POISE_DOF_COUNT;
+            if (c->hold_end && e == c->end && f >= e - 2) {
+                memset(h, 1, POISE_DOF_COUNT);
+                continue;
+            }
+            for (int j = 1; j < POISE_JOINT_COUNT; j++) {
+                if (f >= c->first_seen[j] && f <= c->last_seen[j]) continue;
+                for (int axis = 0; axis < 3; axis++) {
+                    int d = poise_joint_dof(j, axis);
+                    if (d >= 6) h[d] = 1;
+                }
+            }
+        }
+        if (poise_ceres_smooth_corners(&T->body, T->cams, c->corners, c->frame_of, n, k, s - a,
+                                       c->hold, T->opt->huber_px, smoothness_weight(T), &o,
+                                       c->poses + (a - c->pose0), NULL, &c->err))
+            return -1;
+        if (e == c->end) break;
+    }
+    return 0;
+}
+
+static int smooth_chain_task(void *ctx, int i) {
+    return smooth_chain_run(&((smooth_chain *)ctx)[i]);
+}
+
 /* Frames [first, last] (the first and the last solved frame) in runs of
  * SMOOTH_RUN, each starting SMOOTH_STEP after the last and held at the two
  * frames before it, so a run's last frames are solved again with the next
  * run's frames after them. Every corner of those frames counts, a flagged
  * frame's few included (it stays flagged). A joint's angles stay as bridged
  * before the first and after the last frame that saw its subtree (smoothness
- * alone would carry its last velocity on). */
-enum { SMOOTH_RUN = 120, SMOOTH_STEP = 100 };
+ * alone would carry its last velocity on). A clip longer than SMOOTH_RUN +
+ * SMOOTH_STEP frames (three runs) is
+ * smoothed as two halves side by side (the second held at the frame-by-frame
+ * poses before it), then the 2 x SMOOTH_SEAM frames round the seam again,
+ * held at both ends: the same result for any number of threads. */
 static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
                        poise_error *err) {
     int first = 0, last = T->nframes - 1;
@@ -407,15 +565,7 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
     long maxn = 0;
     for (int f = first; f <= last; f++)
         maxn = 4 * T->count[f] > maxn ? 4 * T->count[f] : maxn;
-    maxn *= SMOOTH_RUN + 2;
-    poise_ceres_corner *corners = malloc(sizeof *corners * (size_t)(maxn > 0 ? maxn : 1));
-    int *frame_of = malloc(sizeof *frame_of * (size_t)(maxn > 0 ? maxn : 1));
-    unsigned char *hold = malloc((size_t)(SMOOTH_RUN + 2) * POISE_DOF_COUNT);
-    int rc = 0;
-    if (!corners || !frame_of || !hold) {
-        rc = poise_error_set(err, "fit: out of memory");
-        goto done;
-    }
+    maxn *= SMOOTH_RUN + 4;
     for (int j = 0; j < POISE_JOINT_COUNT; j++)
         first_seen[j] = T->nframes, last_seen[j] = -1;
     for (int f = first; f <= last; f++) {
@@ -426,33 +576,49 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
                 last_seen[j] = f;
             }
     }
-    poise_ceres_options o;
-    poise_ceres_options_default(&o);
-    o.max_iterations = 50;
-    o.function_tolerance = 1e-7;
-    o.hold_neck_twist = T->hold_neck_twist;
-    for (int s = first; s <= last && !rc; s += SMOOTH_STEP) {
-        int a = s - first >= 2 ? s - 2 : first,
-            e = s + SMOOTH_RUN < last + 1 ? s + SMOOTH_RUN : last + 1;
-        int k = e - a, n = 0;
-        memset(hold, 0, (size_t)k * POISE_DOF_COUNT);
-        for (int f = a; f < e; f++) {
-            n = append_frame_corners(T, f, f - a, corners, frame_of, n);
-            for (int j = 1; j < POISE_JOINT_COUNT; j++) {
-                if (f >= first_seen[j] && f <= last_seen[j]) continue;
-                for (int axis = 0; axis < 3; axis++) {
-                    int d = poise_joint_dof(j, axis);
-                    if (d >= 6) hold[(size_t)(f - a) * POISE_DOF_COUNT + d] = 1;
-                }
-            }
+    int halves = last + 1 - first > SMOOTH_RUN + SMOOTH_STEP;
+    smooth_chain c[2];
+    memset(c, 0, sizeof c);
+    poise_pose *second = NULL;
+    int rc = smooth_chain_alloc(&c[0], T, maxn) || (halves && smooth_chain_alloc(&c[1], T, maxn));
+    int mid = first + (last + 1 - first) / 2;
+    if (!rc && halves) rc = !(second = malloc(sizeof *second * (size_t)(last + 1 - (mid - 2))));
+    if (rc) {
+        rc = poise_error_set(err, "fit: out of memory");
+        goto done;
+    }
+    for (int i = 0; i < 1 + halves; i++) {
+        c[i].poses = poses, c[i].first_seen = first_seen, c[i].last_seen = last_seen;
+        c[i].from = c[i].lo = first, c[i].end = last + 1;
+    }
+    if (halves) {
+        /* The second half on its own copy (the first half's runs move the
+         * frames it is held at), indexed by clip frame. */
+        memcpy(second, poses + mid - 2, sizeof *second * (size_t)(last + 1 - (mid - 2)));
+        c[0].end = mid;
+        c[1].poses = second, c[1].pose0 = mid - 2, c[1].from = mid, c[1].lo = mid - 2;
+    }
+    int threads = T->opt->threads > 0 ? T->opt->threads : fit_cores();
+    if (fit_parallel_for(1 + halves, threads, smooth_chain_task, c)) {
+        *err = c[0].err.message[0] ? c[0].err : c[1].err;
+        rc = -1;
+        goto done;
+    }
+    if (halves) {
+        memcpy(poses + mid, second + 2, sizeof *poses * (size_t)(last + 1 - mid));
+        /* The seam: held at the first half's frames before it and the second
+         * half's at its end. */
+        c[0].from = mid - SMOOTH_SEAM, c[0].lo = first;
+        c[0].end = mid + SMOOTH_SEAM < last + 1 ? mid + SMOOTH_SEAM : last + 1;
+        c[0].hold_end = c[0].end < last + 1;
+        if (smooth_chain_run(&c[0])) {
+            *err = c[0].err;
+            rc = -1;
         }
-        rc = poise_ceres_smooth_corners(&T->body, T->cams, corners, frame_of, n, k, s - a, hold,
-                                        T->opt->huber_px, smoothness_weight(T), &o, poses + a, NULL,
-                                        err);
-        if (e == last + 1) break;
     }
 done:
-    free(corners), free(frame_of), free(hold);
+    smooth_chain_free(&c[0]), smooth_chain_free(&c[1]);
+    free(second);
     return rc;
 }
 
@@ -644,7 +810,7 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         }
         for (int i = 0; i < k && !rc; i++) {
             signed char held[POISE_DOF_COUNT] = {0};
-            rc = solve_frame(T, frames[i], NULL, NULL, 0, &cp[i], held, NULL, err);
+            rc = solve_frame(T, T->corners, frames[i], NULL, NULL, 0, &cp[i], held, NULL, err);
         }
     }
     free(frames), free(cp), free(neutral), free(all), free(frame_of);
@@ -842,7 +1008,8 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         goto done;
     }
     T.corners = malloc(sizeof *T.corners * (size_t)(4 * maxc));
-    if (!T.corners) {
+    T.corners2 = malloc(sizeof *T.corners2 * (size_t)(4 * maxc));
+    if (!T.corners || !T.corners2) {
         poise_error_set(err, "fit: out of memory");
         goto done;
     }
@@ -881,6 +1048,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     rc = 0;
 done:
     free(T.tags), free(T.det_tag), free(T.first), free(T.count), free(T.order), free(T.corners);
+    free(T.corners2);
     free(poses), free(flagged);
     if (rc) poise_fit_tracks_result_free(res);
     return rc;

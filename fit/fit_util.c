@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <time.h>
 
@@ -35,6 +36,11 @@ static void *run_worker(void *arg) {
     for (int i = w->first; i < w->n && !w->rc; i += w->step)
         w->rc = w->fn(w->ctx, i);
     return NULL;
+}
+
+int fit_cores(void) {
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n >= 1 ? (int)n : 1;
 }
 
 int fit_parallel_for(int n, int threads, int (*fn)(void *ctx, int i), void *ctx) {

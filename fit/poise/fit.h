@@ -255,8 +255,9 @@ typedef struct poise_fit_tracks_options {
      * result, gaps interpolated linearly. */
     int smooth_clip;
     /* Threads (0, default: every core): with 2 or more the subject
-     * calibration's two starts run side by side. The result does not depend
-     * on it, bit for bit. */
+     * calibration's two starts, and the two halves of the tracking pass (a
+     * clip of 120 frames or more) and of the clip smoother (over 220), run
+     * side by side. The result does not depend on it, bit for bit. */
     int threads;
 } poise_fit_tracks_options;
 

@@ -14,11 +14,11 @@
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 3 mm. The "grows by at most 50 %" is NOT met
-#     [1.49 mm, +80 %; the gap frames alone, bridged by the clip smoother
+#     [1.47 mm, +79 %; the gap frames alone, bridged by the clip smoother
 #     over 1/3 s of fast motion, cost ~+50 %; docs/fitting.md];
 #   - the capture-session workflow: the subject saved from the full fit
 #     (--save-subject) tracks two takes (--subject, no calibration): the
-#     dropped tracks above (bounded at 3 mm) [1.32 mm, +60 %], and 30 % dropped
+#     dropped tracks above (bounded at 3 mm) [1.30 mm, +58 %], and 30 % dropped
 #     plus three 10-frame gaps per tag, each tag hidden from every camera
 #     while the others are seen: MPJPE grows by at most 50 % [0.92 mm, +11 %].
 #     Self-calibrated, that take gives 1.69 mm (+106 %: the calibration lands
