@@ -549,10 +549,10 @@ static int smooth_chain_task(void *ctx, int i) {
  * frame's few included (it stays flagged). A joint's angles stay as bridged
  * before the first and after the last frame that saw its subtree (smoothness
  * alone would carry its last velocity on). A clip longer than SMOOTH_RUN +
- * SMOOTH_STEP frames (three runs) is
- * smoothed as two halves side by side (the second held at the frame-by-frame
- * poses before it), then the 2 x SMOOTH_SEAM frames round the seam again,
- * held at both ends: the same result for any number of threads. */
+ * SMOOTH_STEP frames (three runs) is smoothed as two halves side by side (the
+ * second held at the frame-by-frame poses before it), then the 2 x
+ * SMOOTH_SEAM frames round the seam again, held at both ends: the same result
+ * for any number of threads. */
 static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
                        poise_error *err) {
     int first = 0, last = T->nframes - 1;

@@ -21,6 +21,8 @@
 #     dropped tracks above (bounded at 3 mm) [1.30 mm, +58 %], and 30 % dropped
 #     plus three 10-frame gaps per tag, each tag hidden from every camera
 #     while the others are seen: MPJPE grows by at most 50 % [0.92 mm, +11 %].
+#     That take fitted with --threads 1 is byte-identical (the tracking and
+#     the smoother run as two halves side by side at 706 frames).
 #     Self-calibrated, that take gives 1.69 mm (+106 %: the calibration lands
 #     in a wrong minimum, clavicle_l +3.9 %; docs/fitting.md), not checked.
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
@@ -149,6 +151,11 @@ with open(sys.argv[2], "w") as out:
 EOF
     if fit "$S/dropped.csv" dropped_subject --subject "$S/subject.json" &&
         fit "$S/occluded.csv" occluded_subject --subject "$S/subject.json"; then
+        # 706 frames: the tracking and the smoother run as two halves; the
+        # same bytes on one thread.
+        fit "$S/occluded.csv" occluded_1thread --subject "$S/subject.json" --threads 1 &&
+            cmp -s "$S/occluded_subject.bvh" "$S/occluded_1thread.bvh" && ok ||
+            fail "--threads 1 and 2 differ on 706 frames"
         $PY - "$S" <<'EOF' && ok || fail "takes tracked with the saved subject"
 import json, sys
 d = sys.argv[1]
