@@ -93,6 +93,11 @@ static int append_frame_corners(const tracks_fit *T, int f, int index, poise_cer
 
 /* The second-difference weight at the clip's frame rate: smoothness is per
  * (1/30 s)^2 of acceleration, so it scales with (fps / 30)^2. */
+/* opt->threads, 0 meaning every core. */
+static int worker_threads(const tracks_fit *T) {
+    return T->opt->threads > 0 ? T->opt->threads : fit_cores();
+}
+
 static double smoothness_weight(const tracks_fit *T) {
     double rate = T->opt->fps / 30.0;
     return T->opt->smoothness * rate * rate;
@@ -252,6 +257,20 @@ static unsigned seen_joints(const tracks_fit *T, int f) {
     return seen;
 }
 
+/* poses[f - 2] for frame f's smoothness prediction 2 x[f-1] - x[f-2], with
+ * the joints nobody sees in f at poses[f - 1]'s angles: zero velocity. */
+static poise_pose two_back_unseen_held(const tracks_fit *T, const poise_pose *poses, int f) {
+    unsigned seen = seen_joints(T, f);
+    poise_pose p2 = poses[f - 2];
+    for (int j = 1; j < POISE_JOINT_COUNT; j++)
+        if (!(seen >> j & 1))
+            for (int axis = 0; axis < 3; axis++) {
+                int d = poise_joint_dof(j, axis);
+                if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
+            }
+    return p2;
+}
+
 /* One pass over every frame in order. Frames with too few corners are skipped
  * (flagged); the first good frame and the first after a gap of more than 3
  * frames are initialised from their tags, and the last pose and (have_prior)
@@ -290,17 +309,7 @@ static int track_frames(tracks_fit *T, poise_ceres_corner *buf, poise_pose *pose
             poses[f] = poses[last];
             int smooth = prev_ok >= 2 && last == f - 1;
             poise_pose p2;
-            if (smooth) {
-                /* Zero velocity for the joints nobody sees in f. */
-                unsigned seen = seen_joints(T, f);
-                p2 = poses[f - 2];
-                for (int j = 1; j < POISE_JOINT_COUNT; j++)
-                    if (!(seen >> j & 1))
-                        for (int axis = 0; axis < 3; axis++) {
-                            int d = poise_joint_dof(j, axis);
-                            if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
-                        }
-            }
+            if (smooth) p2 = two_back_unseen_held(T, poses, f);
             if (solve_frame(T, buf, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0,
                             &poses[f], held, &it, err))
                 return -1;
@@ -347,16 +356,7 @@ static int repair_seam(tracks_fit *T, poise_pose *poses, const unsigned char *fl
     for (int f = mid; f < T->nframes && !flagged[f] && !flagged[f - 1]; f++) {
         poise_pose x = poses[f - 1], p2;
         int smooth = f >= 2 && !flagged[f - 2];
-        if (smooth) {
-            unsigned seen = seen_joints(T, f);
-            p2 = poses[f - 2];
-            for (int j = 1; j < POISE_JOINT_COUNT; j++)
-                if (!(seen >> j & 1))
-                    for (int axis = 0; axis < 3; axis++) {
-                        int d = poise_joint_dof(j, axis);
-                        if (d >= 6) p2.angle[d - 6] = poses[f - 1].angle[d - 6];
-                    }
-        }
+        if (smooth) p2 = two_back_unseen_held(T, poses, f);
         int it = 0;
         if (solve_frame(T, T->corners, f, smooth ? &poses[f - 1] : NULL, smooth ? &p2 : NULL, 0, &x,
                         held, &it, err))
@@ -384,8 +384,7 @@ static int track_pass(tracks_fit *T, poise_pose *poses, const unsigned char *fla
         h[i].from = i ? mid : 0, h[i].to = i ? T->nframes : mid;
     }
     h[0].buf = T->corners, h[1].buf = T->corners2;
-    int threads = T->opt->threads > 0 ? T->opt->threads : fit_cores();
-    if (fit_parallel_for(2, threads, track_half_task, h)) {
+    if (fit_parallel_for(2, worker_threads(T), track_half_task, h)) {
         *err = h[0].err.message[0] ? h[0].err : h[1].err;
         return -1;
     }
@@ -598,8 +597,7 @@ static int smooth_clip(tracks_fit *T, poise_pose *poses, const unsigned char *fl
         c[0].end = mid;
         c[1].poses = second, c[1].pose0 = mid - 2, c[1].from = mid, c[1].lo = mid - 2;
     }
-    int threads = T->opt->threads > 0 ? T->opt->threads : fit_cores();
-    if (fit_parallel_for(1 + halves, threads, smooth_chain_task, c)) {
+    if (fit_parallel_for(1 + halves, worker_threads(T), smooth_chain_task, c)) {
         *err = c[0].err.message[0] ? c[0].err : c[1].err;
         rc = -1;
         goto done;

@@ -453,14 +453,11 @@ static int fit_tracks_main(const fit_args *a) {
         cli_fail_err(&err);
         goto done;
     }
-    if (a->subject && !layout.has_body) {
-        cli_fail("fit: %s has no \"body\": not a subject file (poise fit --save-subject writes "
-                 "one; a layout goes with --layout)",
-                 a->subject);
-        goto done;
-    }
     if (a->subject && poise_layout_body(&layout, &subject_body, &err)) {
-        cli_fail("fit: %s: %s", a->subject, err.message);
+        cli_fail("fit: %s: %s%s", a->subject, err.message,
+                 layout.has_body ? ""
+                                 : ": not a subject file (poise fit --save-subject writes one; "
+                                   "a layout goes with --layout)");
         goto done;
     }
     det = malloc(sizeof *det * (tracks.count ? tracks.count : 1));
