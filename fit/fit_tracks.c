@@ -680,6 +680,52 @@ static int spread_frames(const unsigned char *flagged, int from, int to, int wan
     return n;
 }
 
+static int int_ascending(const void *a, const void *b) {
+    return (*(const int *)a > *(const int *)b) - (*(const int *)a < *(const int *)b);
+}
+
+/* Up to `want` unflagged frames chosen for the variety of their poses:
+ * farthest-point sampling in joint-angle space (the root's position and
+ * heading do not calibrate anything), from the first unflagged frame; into
+ * out in frame order. Returns how many, or -1 out of memory. Evenly spread
+ * frames gave a clip's idle, walk and turn as many frames as its range of
+ * motion, whose few frames of neck flexion and arm abduction are what tell a
+ * bone's length from its child's tags sliding along it (see docs/fitting.md,
+ * "Calibration frames chosen for variety"). */
+static int diverse_frames(const poise_pose *poses, const unsigned char *flagged, int nframes,
+                          int want, int *out) {
+    double *d = malloc(sizeof *d * (size_t)nframes);
+    unsigned char *taken = calloc((size_t)nframes, 1);
+    int n = 0;
+    if (!d || !taken) {
+        free(d), free(taken);
+        return -1;
+    }
+    int next = -1;
+    for (int f = 0; f < nframes && next < 0; f++)
+        if (!flagged[f]) next = f;
+    for (int f = 0; f < nframes; f++)
+        d[f] = INFINITY;
+    while (next >= 0 && n < want) {
+        taken[next] = 1, out[n++] = next;
+        int best = -1;
+        for (int f = 0; f < nframes; f++) {
+            if (flagged[f] || taken[f]) continue;
+            double ss = 0;
+            for (int a = 0; a < POISE_ANGLE_COUNT; a++) {
+                double e = poses[f].angle[a] - poses[next].angle[a];
+                ss += e * e;
+            }
+            if (ss < d[f]) d[f] = ss;
+            if (best < 0 || d[f] > d[best]) best = f;
+        }
+        next = best;
+    }
+    free(d), free(taken);
+    qsort(out, (size_t)n, sizeof *out, int_ascending);
+    return n;
+}
+
 static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flagged,
                      poise_error *err) {
     int good = 0;
@@ -711,10 +757,13 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
         free(frames), free(cp), free(neutral);
         return poise_error_set(err, "fit: out of memory");
     }
-    spread_frames(flagged, 0, T->nframes, k, frames);
+    if (diverse_frames(poses, flagged, T->nframes, k, frames) < 0) {
+        free(frames), free(cp), free(neutral);
+        return poise_error_set(err, "fit: out of memory");
+    }
     for (int i = 0; i < k; i++)
         cp[i] = poses[frames[i]];
-    /* A neutral frame the spread already picked is marked there, not added
+    /* A neutral frame the selection already picked is marked there, not added
      * twice (two pose blocks on the same corners would count them double). */
     int added = 0;
     for (int i = 0; i < nneutral; i++) {
@@ -773,7 +822,15 @@ static int calibrate(tracks_fit *T, poise_pose *poses, const unsigned char *flag
             poise_ceres_options_default(&o);
             o.max_iterations = 200; /* studio4 converges in 40-70 */
             o.hold_neck_twist = T->hold_neck_twist;
-            o.function_tolerance = 1e-8;
+            /* A pass before the last only has to find the basin the last
+             * refines: it stops once a step gains under 0.01 %. From the
+             * layout both starts can crawl a near-gauge for 200 steps
+             * (studio4 at 30 frames/s, a take with per-tag gaps: the neck
+             * and thorax growing as the head tags slid 27 mm down the head,
+             * 685 -> 672 over the last 140): 1e-4 there, 1.09 -> 1.13 mm and
+             * the fit 2.4x faster; at 10 frames/s the first pass's 88 steps
+             * became 13 (the whole fit 25.1 -> 9.4 s). */
+            o.function_tolerance = last_pass ? 1e-8 : 1e-4;
             /* The second start only from the layout: a later pass starts from
              * the first one's subject, in its basin (studio4 10 frames/s:
              * calibration 14.1 -> 10.8 s, MPJPE unchanged). */

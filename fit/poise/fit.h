@@ -190,8 +190,10 @@ typedef struct poise_fit_tracks_options {
      * the body of `height`. With fit_placements and fit_proportions both 0 the
      * clip is tracked with it as it is, without calibration. */
     const poise_body *body;
-    /* Frames for subject calibration (default 120), spread over the frames with
-     * enough observations (all of them when fewer). Cost grows about linearly
+    /* Frames for subject calibration (default 120), chosen among the frames
+     * with enough observations for the variety of their tracked poses
+     * (farthest-point sampling in joint-angle space; all of them when fewer),
+     * in every pass. Cost grows about linearly
      * (studio4: ~12 s CPU per pass at 120). Too few leave weakly seen lengths
      * to the priors: 60 frames left the right forearm 1.9 % long there. */
     int calibration_frames;
