@@ -110,6 +110,12 @@ const char *poise_bone_name(int bone) {
     return bone >= 0 && bone < POISE_BONE_COUNT ? bone_names[bone] : "?";
 }
 
+int poise_bone_from_name(const char *name) {
+    for (int b = 0; b < POISE_BONE_COUNT; b++)
+        if (!strcmp(bone_names[b], name)) return b;
+    return -1;
+}
+
 const char *poise_segment_name(int segment) {
     return segment >= 0 && segment < POISE_SEGMENT_COUNT ? segment_names[segment] : "?";
 }

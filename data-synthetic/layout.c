@@ -104,9 +104,7 @@ static int parse_body(const poise_jdoc *doc, const json_t *root, poise_layout *l
     const char *key;
     const json_t *value;
     json_object_foreach((json_t *)bones, key, value) {
-        int bone = -1;
-        for (int b = 0; b < POISE_BONE_COUNT && bone < 0; b++)
-            if (!strcmp(key, poise_bone_name(b))) bone = b;
+        int bone = poise_bone_from_name(key);
         if (bone < 0)
             return poise_jdoc_fail(doc, poise_jdoc_key_at(doc, bones, key), err,
                                    "unknown bone '%s' (expected a canonical bone name: lumbar, "

@@ -52,9 +52,7 @@ static int parse_body(const poise_jdoc *doc, const json_t *o, poise_body *body, 
         const char *key;
         json_t *v;
         json_object_foreach((json_t *)m, key, v) {
-            int bone = -1;
-            for (int b = 0; b < POISE_BONE_COUNT; b++)
-                if (!strcmp(poise_bone_name(b), key)) bone = b;
+            int bone = poise_bone_from_name(key);
             if (bone < 0)
                 return poise_jdoc_fail(
                     doc, poise_jdoc_key_at(doc, m, key), err,

@@ -91,13 +91,13 @@ static int append_frame_corners(const tracks_fit *T, int f, int index, poise_cer
     return n + m;
 }
 
-/* The second-difference weight at the clip's frame rate: smoothness is per
- * (1/30 s)^2 of acceleration, so it scales with (fps / 30)^2. */
 /* opt->threads, 0 meaning every core. */
 static int worker_threads(const tracks_fit *T) {
     return T->opt->threads > 0 ? T->opt->threads : fit_cores();
 }
 
+/* The second-difference weight at the clip's frame rate: smoothness is per
+ * (1/30 s)^2 of acceleration, so it scales with (fps / 30)^2. */
 static double smoothness_weight(const tracks_fit *T) {
     double rate = T->opt->fps / 30.0;
     return T->opt->smoothness * rate * rate;
@@ -680,10 +680,6 @@ static int spread_frames(const unsigned char *flagged, int from, int to, int wan
     return n;
 }
 
-static int int_ascending(const void *a, const void *b) {
-    return (*(const int *)a > *(const int *)b) - (*(const int *)a < *(const int *)b);
-}
-
 /* Up to `want` unflagged frames chosen for the variety of their poses:
  * farthest-point sampling in joint-angle space (the root's position and
  * heading do not calibrate anything), from the first unflagged frame; into
@@ -721,8 +717,10 @@ static int diverse_frames(const poise_pose *poses, const unsigned char *flagged,
         }
         next = best;
     }
+    n = 0; /* the chosen frames again, in frame order */
+    for (int f = 0; f < nframes; f++)
+        if (taken[f]) out[n++] = f;
     free(d), free(taken);
-    qsort(out, (size_t)n, sizeof *out, int_ascending);
     return n;
 }
 

@@ -217,6 +217,7 @@ int poise_joint_dof_count(int joint);
 /* Index of a joint's DOF about an axis, or -1 if the joint lacks it. */
 int poise_joint_dof(int joint, int axis);
 const char *poise_bone_name(int bone);
+int poise_bone_from_name(const char *name); /* -1 if unknown */
 const char *poise_segment_name(int segment);
 
 /* Joint limits, radians (root DOFs: +-infinity). Anatomical ranges; used as

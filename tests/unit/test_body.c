@@ -27,6 +27,9 @@ static void random_pose(const poise_body *b, poise_pose *p, unsigned *seed, doub
 
 static void test_layout(void) {
     CHECK(POISE_DOF_COUNT == 48, "48 DOFs, got %d", POISE_DOF_COUNT);
+    for (int b = 0; b < POISE_BONE_COUNT; b++)
+        CHECK(poise_bone_from_name(poise_bone_name(b)) == b, "bone name %s", poise_bone_name(b));
+    CHECK(poise_bone_from_name("tail") == -1, "an unknown bone name gives -1");
     int total = 0;
     for (int j = 0; j < POISE_JOINT_COUNT; j++) {
         total += poise_joint_dof_count(j);
