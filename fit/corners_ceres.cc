@@ -424,49 +424,61 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
 
 namespace {
 
-// One corner with the pose, the bone lengths and its tag's placement (rotation
-// vector w on the left of the start rotation qt, translation) as parameters.
-class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kNB, 6> {
+// N corners of one tag seen by one camera in one frame, with the pose, the bone
+// lengths and the tag's placement (rotation vector w on the left of the start
+// rotation qt, translation) as parameters. A detection's 4 corners make one
+// block of 8 residuals (the Huber loss then judges the detection as a whole):
+// a quarter of the blocks for Ceres' Schur elimination to visit. The 48-DOF
+// frame blocks have no template specialisation, and the dynamic-size
+// eliminator's per-block work was half the calibration's time (bench at 10
+// frames/s: whole fit 9.3 -> 7.8 s, MPJPE 1.04 mm either way).
+template <int N>
+class SubjectTagCost : public ceres::SizedCostFunction<2 * N, POISE_DOF_COUNT, kNB, 6> {
   public:
-    SubjectCornerCost(CalibrationFrame *frame, const poise_camera *cam, const poise_ceres_corner &c,
-                      poise_quat qt)
-        : frame_(frame), cam_(cam), c_(c), qt_(qt) {}
+    SubjectTagCost(CalibrationFrame *frame, const poise_camera *cam, const poise_ceres_corner *c,
+                   poise_quat qt)
+        : frame_(frame), cam_(cam), qt_(qt) {
+        std::copy(c, c + N, c_);
+    }
     bool Evaluate(double const *const *p, double *r, double **J) const override {
         frame_->get(p[0], p[1]);
-        const poise_fk &fk = frame_->fk;
+        const poise_xform &X = frame_->fk.joint[c_[0].joint];
         const double *tp = p[2];
         poise_quat qtag = poise_quat_mul(poise_ceres::rotvec_quat(tp), qt_);
-        poise_vec3 v = poise_quat_rotate(qtag, c_.local); // corner offset from the tag origin
-        poise_vec3 local = poise_v3_add(v, poise_vec3{tp[3], tp[4], tp[5]});
-        const poise_xform &X = fk.joint[c_.joint];
-        poise_vec3 w = poise_xform_apply(X, local);
-        double px[2], Jp[6];
-        if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
-        r[0] = px[0] - c_.px[0];
-        r[1] = px[1] - c_.px[1];
-        if (!J) return true;
-        calibration_jacobians(*frame_, c_.joint, w, Jp, J[0], J[1]);
-        if (J[2]) {
-            // d local / d w = -[v]x Jl(w) (left perturbation); d local / d t = I;
-            // world: rotated by the joint's rotation.
-            double Jl[9];
-            left_jacobian(tp, Jl);
-            const double S[9] = {0, v.z, -v.y, -v.z, 0, v.x, v.y, -v.x, 0}; // -[v]x
-            double L[3][6];
-            for (int a = 0; a < 3; a++)
-                for (int c = 0; c < 3; c++) {
-                    double s = 0;
-                    for (int m = 0; m < 3; m++)
-                        s += S[3 * a + m] * Jl[3 * m + c];
-                    L[a][c] = s;
-                    L[a][3 + c] = a == c ? 1.0 : 0.0;
+        double Jl[9];
+        if (J && J[2]) left_jacobian(tp, Jl);
+        for (int k = 0; k < N; k++) {
+            poise_vec3 v =
+                poise_quat_rotate(qtag, c_[k].local); // corner offset from the tag origin
+            poise_vec3 w = poise_xform_apply(X, poise_v3_add(v, poise_vec3{tp[3], tp[4], tp[5]}));
+            double px[2], Jp[6];
+            if (poise_camera_project(cam_, w, px, J ? Jp : nullptr)) return false;
+            r[2 * k] = px[0] - c_[k].px[0];
+            r[2 * k + 1] = px[1] - c_[k].px[1];
+            if (!J) continue;
+            calibration_jacobians(*frame_, c_[k].joint, w, Jp,
+                                  J[0] ? J[0] + 2 * k * POISE_DOF_COUNT : nullptr,
+                                  J[1] ? J[1] + 2 * k * kNB : nullptr);
+            if (J[2]) {
+                // d local / d w = -[v]x Jl(w) (left perturbation); d local / d t = I;
+                // world: rotated by the joint's rotation.
+                const double S[9] = {0, v.z, -v.y, -v.z, 0, v.x, v.y, -v.x, 0}; // -[v]x
+                double L[3][6];
+                for (int a = 0; a < 3; a++)
+                    for (int c = 0; c < 3; c++) {
+                        double s = 0;
+                        for (int m = 0; m < 3; m++)
+                            s += S[3 * a + m] * Jl[3 * m + c];
+                        L[a][c] = s;
+                        L[a][3 + c] = a == c ? 1.0 : 0.0;
+                    }
+                double Jt[3 * 6];
+                for (int c = 0; c < 6; c++) {
+                    poise_vec3 g = poise_quat_rotate(X.rot, poise_vec3{L[0][c], L[1][c], L[2][c]});
+                    Jt[c] = g.x, Jt[6 + c] = g.y, Jt[12 + c] = g.z;
                 }
-            double Jt[3 * 6];
-            for (int c = 0; c < 6; c++) {
-                poise_vec3 g = poise_quat_rotate(X.rot, poise_vec3{L[0][c], L[1][c], L[2][c]});
-                Jt[c] = g.x, Jt[6 + c] = g.y, Jt[12 + c] = g.z;
+                chain_projection(Jp, Jt, 6, J[2] + 2 * k * 6);
             }
-            chain_projection(Jp, Jt, 6, J[2]);
         }
         return true;
     }
@@ -474,9 +486,21 @@ class SubjectCornerCost : public ceres::SizedCostFunction<2, POISE_DOF_COUNT, kN
   private:
     CalibrationFrame *frame_;
     const poise_camera *cam_;
-    poise_ceres_corner c_;
+    poise_ceres_corner c_[N];
     poise_quat qt_;
 };
+
+// 4 when corners[i..i+3] are one detection (same frame, tag, camera and joint),
+// else 1.
+int detection_run(const poise_ceres_corner *corners, const int *frame_of, const int *tag_of, int i,
+                  int n) {
+    if (i + 4 > n) return 1;
+    for (int q = i + 1; q < i + 4; q++)
+        if (frame_of[q] != frame_of[i] || tag_of[q] != tag_of[i] ||
+            corners[q].camera != corners[i].camera || corners[q].joint != corners[i].joint)
+            return 1;
+    return 4;
+}
 
 // prior_px * ((t - t_nominal) / sigma_pos, log(q qnominal^-1) / sigma_rot), with
 // the rotation offset linearised about the start (w is small: a few degrees).
@@ -608,12 +632,18 @@ extern "C" int poise_ceres_calibrate_subject(
         po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
         S.problem.reset(new ceres::Problem(po));
         ceres::Problem &problem = *S.problem;
-        for (int i = 0; i < n; i++) {
+        for (int i = 0, run; i < n; i += run) {
             int f = frame_of[i], t = tag_of[i];
-            problem.AddResidualBlock(
-                new SubjectCornerCost(&S.frames[f], &cameras[corners[i].camera], corners[i], qt[t]),
-                huber_px > 0 ? &loss : nullptr, &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT],
-                S.len, &S.tp[static_cast<size_t>(t) * 6]);
+            run = detection_run(corners, frame_of, tag_of, i, n);
+            CalibrationFrame *frame = &S.frames[f];
+            const poise_camera *cam = &cameras[corners[i].camera];
+            ceres::CostFunction *cost =
+                run == 4 ? static_cast<ceres::CostFunction *>(
+                               new SubjectTagCost<4>(frame, cam, &corners[i], qt[t]))
+                         : new SubjectTagCost<1>(frame, cam, &corners[i], qt[t]);
+            problem.AddResidualBlock(cost, huber_px > 0 ? &loss : nullptr,
+                                     &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT], S.len,
+                                     &S.tp[static_cast<size_t>(t) * 6]);
         }
         // The calibration frames' poses are not bounded by the joint limits
         // (the tracking passes that make the clip are): Ceres projects a step

@@ -202,7 +202,9 @@ int poise_ceres_calibrate_bones(poise_body *body, const struct poise_camera *cam
 
 /* Subject calibration in one problem: k frames' poses, the bone lengths of
  * poise_ceres_calibrate_bones and every tag's 6-DOF placement (tag frame ->
- * joint frame), jointly from tag corners with a Huber loss (huber_px), plus a
+ * joint frame), jointly from tag corners with a Huber loss (huber_px; per
+ * detection where 4 consecutive corners share frame, tag, camera and joint:
+ * on the norm of their 8 residuals), plus a
  * prior pulling each placement towards nominal[t]: residual
  * prior_px * (translation offset / sigma_pos_m, rotation offset / sigma_rot_rad),
  * i.e. one sigma of misplacement costs as much as a prior_px corner miss.

@@ -6,25 +6,26 @@
 #   poise track --decimate 1 (the foot tags are small) -> poise fit --tracks
 #   --neutral 0:3 (the scene starts from the neutral stance) -> poise eval.
 # Checked against the synthetic truth (measured figures in brackets):
-#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.82 mm];
-#   - joint-angle RMS <= 1.5 deg [0.85], segment directions <= 1.5 deg [0.24];
-#   - every fitted tag placement within 3 mm of placements_true.json [max 2.65];
-#   - every calibrated bone length within 1 % of the truth's [worst clavicle_r
-#     -0.88 %; -1.23 % before the last calibration pass took 360 frames];
+#   - MPJPE <= 5 mm over the 19 joints and 5 end sites [0.70 mm];
+#   - joint-angle RMS <= 1.5 deg [0.84], segment directions <= 1.5 deg [0.23];
+#   - every fitted tag placement within 3 mm of placements_true.json [max 2.24];
+#   - every calibrated bone length within 1 % of the truth's [worst shank_r
+#     +0.62 %];
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
 #     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
-#     [1.47 mm, +79 %; the gap frames alone, bridged by the clip smoother
-#     over 1/3 s of fast motion, cost ~+50 %; docs/fitting.md];
+#     [1.37 mm, +97 %; the gap frames alone, bridged by the clip smoother
+#     over 1/3 s of fast motion, cost ~+65 %; docs/fitting.md];
 #   - the capture-session workflow: the subject saved from the full fit
 #     (--save-subject) tracks two takes (--subject, no calibration): the
-#     dropped tracks above (bounded at 3 mm) [1.30 mm, +58 %], and 30 % dropped
+#     dropped tracks above (bounded at 3 mm) [1.18 mm, +70 %], and 30 % dropped
 #     plus three 10-frame gaps per tag, each tag hidden from every camera
-#     while the others are seen: MPJPE grows by at most 50 % [0.92 mm, +11 %].
+#     while the others are seen: MPJPE grows by at most 50 % [0.80 mm, +15 %].
 #     That take fitted with --threads 1 is byte-identical (the tracking and
 #     the smoother run as two halves side by side at 706 frames).
-#     Self-calibrated, that take gives 1.69 mm (+106 %: the calibration lands
-#     in a wrong minimum, clavicle_l +3.9 %; docs/fitting.md), not checked.
+#     Self-calibrated, three such draws give 1.0-1.2 mm (+47-75 %: from the
+#     layout the calibration stops in a worse minimum than from the true
+#     placements; docs/fitting.md, fit9), not checked.
 # POISE_TEST_QUICK=1 (the sanitizer build in .ci/run) renders at 3 frames/s and
 # checks the pipeline and a loose bound only: the accuracy is the Release run's.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_studio4
