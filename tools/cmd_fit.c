@@ -58,7 +58,10 @@ static const char fit_help[] =
     "  --no-offsets          markers sit exactly on our joints (no calibration)\n"
     "  --tracks TRACKS.csv   tag detections (poise track)\n"
     "  --rig RIG.json        the cameras (poise calibrate)\n"
-    "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement\n"
+    "  --layout LAYOUT.json  nominal tag layout: tag id -> segment, size, placement.\n"
+    "                        A subject file (--save-subject) works too: the\n"
+    "                        calibration then starts from its proportions and\n"
+    "                        placements (re-calibrating a performer on a new take)\n"
     "  --subject FILE        a subject saved by --save-subject (instead of\n"
     "                        --layout): its tags, placements and proportions are\n"
     "                        used as they are; no calibration, so --neutral,\n"
@@ -68,7 +71,8 @@ static const char fit_help[] =
     "                        calibrated placements plus \"body\" (height and bone\n"
     "                        lengths); written atomically\n"
     "  --no-placements       keep the layout's nominal tag placements\n"
-    "  --no-proportions      keep the height-scaled default bone lengths\n"
+    "  --no-proportions      keep the height-scaled default bone lengths (a\n"
+    "                        subject given as --layout: its lengths)\n"
     "  --calibration-frames N  frames of the first subject calibration, the most\n"
     "                        varied poses of the clip (default 120); the last pass,\n"
     "                        started near the answer, uses 3N. Time grows about\n"
@@ -454,6 +458,12 @@ static int fit_tracks_main(const fit_args *a) {
         cli_fail_err(&err);
         goto done;
     }
+    /* A subject as --layout: its body is the calibration's start (else the
+     * default body would silently replace the proportions it carries). */
+    if (!a->subject && layout.has_body && poise_layout_body(&layout, &subject_body, &err)) {
+        cli_fail("fit: %s: %s", a->layout, err.message);
+        goto done;
+    }
     if (a->subject && poise_layout_body(&layout, &subject_body, &err)) {
         cli_fail("fit: %s: %s%s", a->subject, err.message,
                  layout.has_body ? ""
@@ -499,10 +509,8 @@ static int fit_tracks_main(const fit_args *a) {
         opt.final_calibration_frames = 3 * (int)a->calibration_frames;
     }
     opt.threads = (int)a->threads;
-    if (a->subject) {
-        opt.body = &subject_body;
-        opt.fit_placements = opt.fit_proportions = 0;
-    }
+    if (a->subject || layout.has_body) opt.body = &subject_body;
+    if (a->subject) opt.fit_placements = opt.fit_proportions = 0;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
         cli_fail("%s: %s", a->tracks, err.message);

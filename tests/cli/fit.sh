@@ -16,7 +16,9 @@
 #   a loose MPJPE bound (the accuracy checks on the whole capture are
 #   cli.fit_studio4's), eval's per_frame_mm (one per frame, averaging to the
 #   MPJPE), fits with --threads 1 and --threads 2 byte-identical; --save-subject
-#   then --subject (no calibration) lands within 2 mm of the calibrated fit, and
+#   then --subject (no calibration) lands within 2 mm of the calibrated fit, the
+#   subject as --layout is the start (held: the --subject fit byte for byte;
+#   calibrated again on its take: lengths move under 1 %), and
 #   a plain layout as --subject, --subject with --neutral or with --layout, and
 #   --save-subject with --clip fail clearly; bad tracks (unknown tag,
 #   unknown camera, no detection, an inconsistent rig, a bad '# fps:'), bad
@@ -183,6 +185,28 @@ assert sub["mpjpe_mm"] <= cal["mpjpe_mm"] + 1.0, (sub["mpjpe_mm"], cal["mpjpe_mm
 EOF
     else
         fail "fit --subject: $(cat "$T/fits.err")"
+    fi
+    # A subject as --layout: its body is the start, not the default one. Held
+    # (--no-placements --no-proportions) it is the --subject fit byte for byte;
+    # calibrated from it, the same take's lengths move under 1 %.
+    if "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/subject.json" \
+        --no-placements --no-proportions -o "$S/fit_held.bvh" 2>"$T/fith.err" &&
+        "$POISE" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/subject.json" \
+            -o "$S/fit_again.bvh" --report "$S/fit_again.json" 2>"$T/fita.err"; then
+        cmp -s "$S/fit_held.bvh" "$S/fit_subject.bvh" && ok ||
+            fail "a held subject as --layout differs from --subject"
+        $PY - "$S" <<'EOF' && ok || fail "calibration from a subject as --layout"
+import json, sys
+d = sys.argv[1]
+s, r = json.load(open(d + "/subject.json")), json.load(open(d + "/fit_again.json"))
+moved = {b: 100 * (r["body"]["bones_m"][b] / s["body"]["bones_m"][b] - 1) for b in s["body"]["bones_m"]}
+worst = max(moved, key=lambda b: abs(moved[b]))
+print("a subject as --layout, calibrated again on its own take: bones moved at most %+.2f %% (%s)"
+      % (moved[worst], worst))
+assert abs(moved[worst]) < 1.0, (worst, moved[worst])
+EOF
+    else
+        fail "a subject as --layout: $(cat "$T/fith.err" "$T/fita.err" 2>/dev/null)"
     fi
     expect_error "a layout as --subject" "body" "$POISE" fit --tracks "$S/tracks.csv" \
         --rig "$S/rig.json" --subject "$S/layout.json" -o "$T/bad.bvh"
