@@ -76,3 +76,10 @@ int poise_atomic_write(const char *path, const void *data, size_t len, poise_err
     }
     return poise_atomic_commit(&af, err);
 }
+
+int poise_atomic_probe(const char *path, poise_error *err) {
+    poise_atomic_file af;
+    if (poise_atomic_open(&af, path, err)) return -1;
+    poise_atomic_abort(&af);
+    return 0;
+}

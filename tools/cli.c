@@ -1,5 +1,7 @@
 #include "cli.h"
 
+#include "poise/atomic_file.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -70,5 +72,13 @@ int cli_parse_int(const char *opt, const char *s, long lo, long hi, long *out) {
         return -1;
     }
     *out = v;
+    return 0;
+}
+
+int cli_check_outputs(const char *const *paths, int n) {
+    for (int i = 0; i < n; i++) {
+        poise_error err;
+        if (paths[i] && poise_atomic_probe(paths[i], &err)) return cli_fail_err(&err);
+    }
     return 0;
 }

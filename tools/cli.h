@@ -18,6 +18,10 @@ void cli_warn(const char *fmt, ...)
     __attribute__((format(printf, 1, 2)))
 #endif
     ;
+/* For commands that work long before they write: 0 if a file can be written at
+ * each non-NULL paths[i] (poise_atomic_probe), else prints the first one's
+ * error and returns 1, so a bad output path fails before the work. */
+int cli_check_outputs(const char *const *paths, int n);
 /* True if s is "-h" or "--help". */
 int cli_is_help(const char *s);
 /* Parses a finite double; 0 on success, else prints an error naming the option. */

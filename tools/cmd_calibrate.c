@@ -285,6 +285,8 @@ int cmd_calibrate(int argc, char **argv) {
         rc = cli_fail("calibrate: no %s given", images ? "images" : "videos");
         goto done;
     }
+    const char *outputs[] = {out, report};
+    if ((rc = cli_check_outputs(outputs, 2))) goto done;
     if (ncams > POISE_TRACKS_MAX_CAMERAS) {
         rc = cli_fail("calibrate: %d cameras (max %d)", ncams, POISE_TRACKS_MAX_CAMERAS);
         goto done;

@@ -539,6 +539,8 @@ int cmd_fit(int argc, char **argv) {
     int done;
     if (parse_args(argc, argv, &a, &done)) return 1;
     if (done) return 0;
+    const char *outputs[] = {a.out, a.report, a.save_subject};
+    if (cli_check_outputs(outputs, 3)) return 1;
     if (a.tracks) return fit_tracks_main(&a);
     return fit_clip_main(&a);
 }

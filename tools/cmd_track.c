@@ -205,6 +205,8 @@ int cmd_track(int argc, char **argv) {
                       "use --images");
         goto done;
     }
+    const char *outputs[] = {out, report};
+    if ((rc = cli_check_outputs(outputs, 2))) goto done;
 
     poise_error err;
     poise_rig rig = {0};

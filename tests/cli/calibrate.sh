@@ -4,7 +4,8 @@
 # its true rig (issue 5: focal 0.3 %, principal point 2 px, the true model within
 # 0.2 px over the image, centre 2 mm, rotation 0.1 deg); OpenCV's real chessboard
 # photos; the report; and bad inputs (no board, floor stills != cameras,
-# unreadable image, bad board file, no detections) with one clear error line and
+# unreadable image, bad board file, no detections, an unwritable --report) with
+# one clear error line and
 # an existing rig file left untouched.
 set -u
 fail=0
@@ -74,6 +75,7 @@ expect_fail() { # name, expected message, command...
   cmp -s "$T/keep.json" "$T/rig.json" || { echo "FAIL: $name touched the rig"; fail=1; }
 }
 expect_fail "no board" "give the board" "$P" calibrate $vids -o "$T/rig.json"
+expect_fail "unwritable report" "no-such-dir/r.json" "$P" calibrate --board "$C/board.json" $vids -o "$T/rig.json" --report "$T/no-such-dir/r.json"
 expect_fail "floor stills != cameras" "--floor stills for" "$P" calibrate --board "$C/board.json" $vids --floor $floors $floors -o "$T/rig.json"
 echo "junk" >"$T/bad.png"
 expect_fail "unreadable image" "bad.png" "$P" calibrate --board "$C/board.json" --images "$T/bad.png" -o "$T/rig.json"

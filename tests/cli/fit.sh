@@ -20,7 +20,8 @@
 #   subject as --layout is the start (held: the --subject fit byte for byte;
 #   calibrated again on its take: lengths move under 1 %), and
 #   a plain layout as --subject, --subject with --neutral or with --layout, and
-#   --save-subject with --clip fail clearly; bad tracks (unknown tag,
+#   --save-subject with --clip fail clearly, and an unwritable --save-subject
+#   or --report fails before the fit with no clip written; bad tracks (unknown tag,
 #   unknown camera, no detection, an inconsistent rig, a bad '# fps:'), bad
 #   --neutral ranges, a negative --smoothness and --calibration-frames 1 fail
 #   clearly.
@@ -216,6 +217,13 @@ EOF
         --rig "$S/rig.json" --layout "$S/layout.json" --subject "$S/subject.json" -o "$T/bad.bvh"
     expect_error "--save-subject with --clip" "save-subject" "$POISE" fit --clip "$WALK" \
         --save-subject "$T/s.json" -o "$T/bad.bvh"
+    # An output that cannot be written fails before the fit, with nothing
+    # written (until fit9 the clip was written and --save-subject failed after).
+    expect_error "unwritable --save-subject" "no-such-dir/s.json" "$POISE" fit --tracks \
+        "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" -o "$T/bad.bvh" \
+        --save-subject "$T/no-such-dir/s.json"
+    expect_error "unwritable --report" "no-such-dir/r.json" "$POISE" fit --clip "$WALK" \
+        -o "$T/bad.bvh" --report "$T/no-such-dir/r.json"
     # Bad tracks.
     head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),([0-9]+),[0-9]+,/\1,\2,999,/' >"$T/badtag.csv"
     expect_error "unknown tag" "999" "$POISE" fit --tracks "$T/badtag.csv" --rig "$S/rig.json" \

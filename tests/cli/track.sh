@@ -3,7 +3,8 @@
 # in ROI mode and with following, recall and corner error against
 # truth_corners.csv; stills; and
 # the bad inputs: wrong camera count, missing/corrupt video, different frame
-# counts or frame rates, unreadable image, no detections; a failed run never
+# counts or frame rates, unreadable image, no detections, an unwritable -o
+# (fails before decoding); a failed run never
 # touches the output; the track file records the videos' '# fps:'.
 set -u
 fail=0
@@ -106,6 +107,8 @@ check "the track file records the videos' frame rate" "grep -q '^# fps: 30$' '$T
 echo "not an image" >"$T/bad.png"
 expect_fail "unreadable image" "bad.png" "$P" track --images "$T/bad.png" -o "$T/roi.csv"
 expect_fail "videos without a rig" "need --rig" "$P" track "$T/s4/cam0.avi" -o "$T/roi.csv"
+# an output that cannot be written fails before any video is decoded
+expect_fail "unwritable output" "no-such-dir/t.csv" "$P" track --rig "$T/s4/rig.json" "$T/s4/cam0.avi" "$T/s4/cam1.avi" "$T/s4/cam2.avi" "$T/s4/cam3.avi" -o "$T/no-such-dir/t.csv"
 
 # no detections: a warning, exit 0, an empty (header-only) track file
 "$P" board --chessboard 4x3 --square 0.02 --dpi 60 -o "$T/blank.png" >/dev/null
