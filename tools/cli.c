@@ -82,3 +82,35 @@ int cli_check_outputs(const char *const *paths, int n) {
     }
     return 0;
 }
+
+/* One end of a frame range, s[0..n): "" -> -1, else a non-negative integer
+ * (at most 9 digits: frame counts fit an int). */
+static int parse_range_end(const char *s, size_t n, long *out) {
+    *out = -1;
+    if (n == 0) return 0;
+    if (n > 9) return -1;
+    long v = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (s[i] < '0' || s[i] > '9') return -1;
+        v = 10 * v + (s[i] - '0');
+    }
+    *out = v;
+    return 0;
+}
+
+int cli_parse_frame_range(const char *what, const char *s, int open_ends, int single, long *first,
+                          long *last) {
+    const char *colon = strchr(s, ':');
+    const char *forms = open_ends ? "A:B, A: or :B" : single ? "A:B or A" : "A:B";
+    if ((!colon && !single) || (colon && strchr(colon + 1, ':')))
+        return cli_fail("%s '%s': expected %s (0-based, inclusive frame numbers)", what, s, forms);
+    size_t n1 = colon ? (size_t)(colon - s) : strlen(s);
+    const char *b = colon ? colon + 1 : s;
+    if (parse_range_end(s, n1, first) || parse_range_end(b, strlen(b), last))
+        return cli_fail("%s '%s': frame numbers must be non-negative integers", what, s);
+    if (!open_ends && (*first < 0 || *last < 0))
+        return cli_fail("%s '%s': expected %s (both ends given)", what, s, forms);
+    if (*first >= 0 && *last >= 0 && *first > *last)
+        return cli_fail("%s '%s': first frame %ld is after last frame %ld", what, s, *first, *last);
+    return 0;
+}

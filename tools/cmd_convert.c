@@ -1,7 +1,5 @@
 /* poise convert: re-export a BVH clip keeping its joint names and hierarchy, with
  * an optional change of length unit and a frame range. */
-#include <errno.h>
-#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,39 +47,6 @@ typedef struct convert_args {
     long first, last;   /* -1: open end */
 } convert_args;
 
-/* Parses one end of a range: "" -> -1 (open), else a non-negative integer. */
-static int parse_end(const char *s, size_t n, long *out) {
-    if (n == 0) {
-        *out = -1;
-        return 0;
-    }
-    char buf[32];
-    if (n >= sizeof buf) return -1;
-    memcpy(buf, s, n);
-    buf[n] = 0;
-    for (size_t i = 0; i < n; i++)
-        if (buf[i] < '0' || buf[i] > '9') return -1;
-    errno = 0;
-    long v = strtol(buf, NULL, 10);
-    if (errno || v > INT_MAX) return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_range(const char *s, long *first, long *last) {
-    const char *colon = strchr(s, ':');
-    if (!colon || strchr(colon + 1, ':'))
-        return cli_fail("convert: --frames '%s': expected A:B, A: or :B (inclusive, 0-based "
-                        "frame numbers)",
-                        s);
-    if (parse_end(s, (size_t)(colon - s), first) || parse_end(colon + 1, strlen(colon + 1), last))
-        return cli_fail("convert: --frames '%s': frame numbers must be non-negative integers", s);
-    if (*first >= 0 && *last >= 0 && *first > *last)
-        return cli_fail("convert: --frames '%s': first frame %ld is after last frame %ld", s,
-                        *first, *last);
-    return 0;
-}
-
 static int parse_unit_opt(const char *opt, const char *v, int *out) {
     poise_unit u;
     poise_error err;
@@ -116,7 +81,8 @@ static int parse_args(int argc, char **argv, convert_args *a, int *done) {
                 if (parse_unit_opt(s, v, &a->out_unit)) return 1;
             } else {
                 a->frames = v;
-                if (parse_range(v, &a->first, &a->last)) return 1;
+                if (cli_parse_frame_range("convert: --frames", v, 1, 0, &a->first, &a->last))
+                    return 1;
             }
         } else if (s[0] == '-' && s[1]) {
             return cli_fail("convert: unknown option '%s' (poise convert --help)", s);

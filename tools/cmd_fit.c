@@ -204,17 +204,8 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             if (cli_parse_int("fit: --calibration-frames", v, 2, 100000, &a->calibration_frames))
                 return -1;
         } else if (!strcmp(s, "--neutral")) {
-            char *end;
-            long first = strtol(v, &end, 10), last = first;
-            if (end != v && *end == ':') {
-                const char *w = end + 1;
-                last = strtol(w, &end, 10);
-                if (end == w) end = (char *)"x";
-            }
-            if (end == v || *end || first < 0 || last < first || last > 10000000)
-                return cli_fail("fit: --neutral wants frames A:B (0-based, inclusive, A <= B), "
-                                "not '%s'",
-                                v);
+            long first, last;
+            if (cli_parse_frame_range("fit: --neutral", v, 0, 1, &first, &last)) return -1;
             a->neutral_first = (int)first, a->neutral_last = (int)last;
         } else if (cli_parse_int("fit: --threads", v, 1, 64, &a->threads)) {
             return -1;

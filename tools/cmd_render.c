@@ -72,22 +72,6 @@ typedef struct loaded_clip {
     double frame_time;
 } loaded_clip;
 
-static int parse_range(const char *s, long *a, long *b) {
-    const char *colon = strchr(s, ':');
-    if (!colon) return -1;
-    char *end;
-    *a = *b = -1;
-    if (colon != s) {
-        *a = strtol(s, &end, 10);
-        if (end != colon || *a < 0) return -1;
-    }
-    if (colon[1]) {
-        *b = strtol(colon + 1, &end, 10);
-        if (*end || *b < 0) return -1;
-    }
-    return 0;
-}
-
 static int parse_args(int argc, char **argv, render_args *a, int *done) {
     *done = 0;
     memset(a, 0, sizeof *a);
@@ -111,8 +95,7 @@ static int parse_args(int argc, char **argv, render_args *a, int *done) {
         if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
             a->out = v;
         } else if (!strcmp(s, "--frames")) {
-            if (parse_range(v, &a->first, &a->last))
-                return cli_fail("render: --frames '%s': expected A:B (0-based, inclusive)", v);
+            if (cli_parse_frame_range("render: --frames", v, 1, 0, &a->first, &a->last)) return 1;
         } else if (!strcmp(s, "--sheet")) {
             if (cli_parse_int(s, v, 1, 64, &a->sheet)) return 1;
         } else if (!strcmp(s, "--compare")) {
