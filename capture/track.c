@@ -672,7 +672,7 @@ int poise_track_videos(const char *const *paths, int ncams, const int *expect_w,
     }
     if ((rc = poise_track_sources(src, ncams, opts, out, stats, err))) goto done;
     out->fps = poise_video_reader_fps(vc[0].reader);
-    if (!(out->fps >= 0.1 && out->fps <= 1000)) out->fps = 0; /* unknown */
+    if (!(out->fps >= POISE_FPS_MIN && out->fps <= POISE_FPS_MAX)) out->fps = 0; /* unknown */
     for (int c = 1; c < ncams; c++)
         if (stats->frames_per_camera[c] != stats->frames_per_camera[0]) {
             rc = poise_error_set(err,

@@ -89,11 +89,11 @@ static int parse_meta(poise_tracks *t, char *line, const char *path, long ln, po
     } else if (!strncmp(s, "fps:", 4)) {
         char *end;
         double v = strtod(s + 4, &end);
-        if (end == s + 4 || *skip_space(end) || !(v >= 0.1 && v <= 1000))
+        if (end == s + 4 || *skip_space(end) || !(v >= POISE_FPS_MIN && v <= POISE_FPS_MAX))
             return poise_error_set(err,
-                                   "%s:%ld: bad '# fps:' value (expected one number in [0.1, "
-                                   "1000] frames/s)",
-                                   path, ln);
+                                   "%s:%ld: bad '# fps:' value (expected one number in [%g, "
+                                   "%g] frames/s)",
+                                   path, ln, POISE_FPS_MIN, POISE_FPS_MAX);
         t->fps = v;
     } else if (!strncmp(s, "cameras:", 8)) {
         char *end;

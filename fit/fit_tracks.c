@@ -14,6 +14,7 @@
 #include "poise/fit.h"
 #include "poise/fit_ceres.h"
 #include "poise/homography.h"
+#include "poise/tracks.h"
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
@@ -999,8 +1000,9 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     else
         poise_fit_tracks_options_default(&opt);
     if (nframes < 1) return poise_error_set(err, "fit: no frames");
-    if (!(opt.fps >= 0.1 && opt.fps <= 1000))
-        return poise_error_set(err, "fit: frame rate %g outside [0.1, 1000] frames/s", opt.fps);
+    if (!(opt.fps >= POISE_FPS_MIN && opt.fps <= POISE_FPS_MAX))
+        return poise_error_set(err, "fit: frame rate %g outside [%g, %g] frames/s", opt.fps,
+                               POISE_FPS_MIN, POISE_FPS_MAX);
     if (opt.neutral_end > opt.neutral_first &&
         (opt.neutral_first < 0 || opt.neutral_first >= nframes))
         return poise_error_set(err, "fit: the neutral stance starts at frame %d, outside 0..%d",

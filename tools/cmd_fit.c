@@ -194,8 +194,9 @@ static int parse_args(int argc, char **argv, fit_args *a, int *done) {
             a->unit = (int)u;
         } else if (!strcmp(s, "--fps")) {
             if (cli_parse_double("fit: --fps", v, &a->fps)) return -1;
-            if (!(a->fps >= 0.1 && a->fps <= 1000))
-                return cli_fail("fit: --fps must be in [0.1, 1000] frames/s, not %s", v);
+            if (!(a->fps >= POISE_FPS_MIN && a->fps <= POISE_FPS_MAX))
+                return cli_fail("fit: --fps must be in [%g, %g] frames/s, not %s", POISE_FPS_MIN,
+                                POISE_FPS_MAX, v);
         } else if (!strcmp(s, "--smoothness")) {
             if (cli_parse_double("fit: --smoothness", v, &a->smoothness)) return -1;
             if (!(a->smoothness >= 0 && a->smoothness <= 1e6))

@@ -232,8 +232,8 @@ typedef struct poise_fit_tracks_options {
      * 50 held fast wrists back: studio4's range of motion at 30 frames/s gave
      * MPJPE 5.4 mm, hands 35 degrees off, against 1.2 mm with 5. */
     double smoothness;
-    /* Frame rate of the tracked videos, frames per second, in [0.1, 1000]
-     * (default 30). */
+    /* Frame rate of the tracked videos, frames per second, in [POISE_FPS_MIN,
+     * POISE_FPS_MAX] of poise/tracks.h, 0.1 to 1000 (default 30). */
     double fps;
     /* Frames [neutral_first, neutral_end) show the performer standing still in
      * the canonical neutral pose (head level and facing forward, hands in line
