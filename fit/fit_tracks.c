@@ -19,6 +19,8 @@
 void poise_fit_tracks_options_default(poise_fit_tracks_options *o) {
     o->height = 1.70;
     o->body = NULL;
+    o->progress = NULL;
+    o->progress_ctx = NULL;
     o->calibration_frames = 120;
     o->final_calibration_frames = 360;
     o->calibration_passes = 2;
@@ -988,6 +990,20 @@ static int validate(tracks_fit *T, long ndet, poise_error *err) {
     return 0;
 }
 
+/* The fit's stages for opt->progress: each call announces the next stage
+ * ("done" after the last). */
+typedef struct stage_meter {
+    const poise_fit_tracks_options *opt;
+    int done, total;
+} stage_meter;
+
+static void stage(stage_meter *m, const char *name) {
+    int finished = !strcmp(name, "done");
+    if (m->opt->progress)
+        m->opt->progress(m->opt->progress_ctx, name, finished ? m->total : m->done, m->total);
+    if (!finished) m->done++;
+}
+
 int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
                      const poise_camera *cameras, int ncameras, const poise_fit_tag *tags,
                      int ntags, const poise_fit_tracks_options *opt_in,
@@ -1069,11 +1085,17 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         goto done;
     }
     long iters = 0;
-    if (opt.fit_placements || opt.fit_proportions) {
+    const int calibrating = opt.fit_placements || opt.fit_proportions;
+    const int passes = calibrating ? (opt.calibration_passes > 1 ? opt.calibration_passes : 1) : 0;
+    const int smoothing = opt.smooth_clip && opt.smoothness > 0;
+    stage_meter meter = {&opt, 0, 2 * passes + 1 + smoothing};
+    if (calibrating) {
         double tc = fit_now_s();
-        for (int r = 0; r < (opt.calibration_passes > 1 ? opt.calibration_passes : 1); r++) {
+        for (int r = 0; r < passes; r++) {
+            stage(&meter, "tracking");
             if (track_pass(&T, poses, flagged, r > 0, &iters, err)) goto done;
             T.pass = r;
+            stage(&meter, "calibrating");
             if (calibrate(&T, poses, flagged, err)) goto done;
             if (opt.fit_proportions && restate_height(&T.body, err)) goto done;
         }
@@ -1081,16 +1103,20 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         res->neutral_frames_used = T.neutral_used;
         iters = 0;
     }
-    if (track_pass(&T, poses, flagged, opt.fit_placements || opt.fit_proportions, &iters, err))
-        goto done;
+    stage(&meter, "tracking");
+    if (track_pass(&T, poses, flagged, calibrating, &iters, err)) goto done;
     res->bridged_joint_frames = bridge_unseen_joints(&T, poses, flagged);
     if (res->bridged_joint_frames < 0) {
         poise_error_set(err, "fit: out of memory");
         goto done;
     }
     bridge(&T, poses, flagged);
-    if (opt.smooth_clip && opt.smoothness > 0 && smooth_clip(&T, poses, flagged, err)) goto done;
+    if (smoothing) {
+        stage(&meter, "smoothing");
+        if (smooth_clip(&T, poses, flagged, err)) goto done;
+    }
     if (measure(&T, poses, flagged, res, err)) goto done;
+    stage(&meter, "done");
     res->body = T.body;
     res->nframes = nframes;
     res->poses = poses, poses = NULL;

@@ -1,9 +1,12 @@
 /* poise fit: the canonical body fitted to a recorded clip of any rig
- * (--clip) or to AprilTag tracks (--tracks, see cmd_fit_tracks.c). */
+ * (--clip) or to AprilTag tracks (--tracks). */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 #include <jansson.h>
 
@@ -119,8 +122,9 @@ static const char fit_help[] =
     "            -o rom.bvh --save-subject anna.json\n"
     "  poise fit --tracks take2.csv --rig rig.json --subject anna.json -o take2.bvh\n"
     "\n"
-    "Exit status 0 on success; on failure one line 'poise: error: ...' on stderr\n"
-    "and no output file is written.\n";
+    "--tracks shows its stage (tracking, calibrating, smoothing) and the time so\n"
+    "far on stderr when that is a terminal. Exit status 0 on success; on failure\n"
+    "one line 'poise: error: ...' on stderr and no output file is written.\n";
 
 typedef struct fit_args {
     const char *clip, *map, *out, *report, *tracks, *rig, *layout, *subject, *save_subject;
@@ -428,6 +432,24 @@ static int write_tracks_report(const fit_args *a, const poise_rig *rig,
     return rc;
 }
 
+/* Progress of fit --tracks on a terminal: the stage and the time so far, on
+ * one line rewritten in place (a 30 frames/s take calibrates for a minute). */
+typedef struct fit_progress {
+    struct timespec t0;
+} fit_progress;
+
+static void fit_progress_line(void *ctx, const char *stage, int done, int total) {
+    fit_progress *p = ctx;
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    double s = (double)(t.tv_sec - p->t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - p->t0.tv_nsec);
+    if (done >= total)
+        fprintf(stderr, "\rfit: done in %.1f s%24s\n", s, "");
+    else
+        fprintf(stderr, "\rfit: %s, stage %d of %d, %.0f s   ", stage, done + 1, total, s);
+    fflush(stderr);
+}
+
 /* Loads the three inputs and converts them to fit/'s plain types (the layout
  * reader lives in data-synthetic/, which fit/ does not depend on). */
 static int fit_tracks_main(const fit_args *a) {
@@ -501,6 +523,9 @@ static int fit_tracks_main(const fit_args *a) {
         opt.final_calibration_frames = 3 * (int)a->calibration_frames;
     }
     opt.threads = (int)a->threads;
+    fit_progress progress;
+    clock_gettime(CLOCK_MONOTONIC, &progress.t0);
+    if (isatty(STDERR_FILENO)) opt.progress = fit_progress_line, opt.progress_ctx = &progress;
     if (a->subject || layout.has_body) opt.body = &subject_body;
     if (a->subject) opt.fit_placements = opt.fit_proportions = 0;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,

@@ -261,6 +261,12 @@ typedef struct poise_fit_tracks_options {
      * clip of 120 frames or more) and of the clip smoother (over 220), run
      * side by side. The result does not depend on it, bit for bit. */
     int threads;
+    /* Progress (NULL, default: none): called from the calling thread as each
+     * stage of the fit starts, with its name ("tracking", "calibrating",
+     * "smoothing") and how many of the fit's `total` stages are done, and
+     * once at the end with stage "done" and done == total. */
+    void (*progress)(void *ctx, const char *stage, int done, int total);
+    void *progress_ctx;
 } poise_fit_tracks_options;
 
 void poise_fit_tracks_options_default(poise_fit_tracks_options *opt);

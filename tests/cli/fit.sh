@@ -18,7 +18,8 @@
 #   MPJPE), fits with --threads 1 and --threads 2 byte-identical; --save-subject
 #   then --subject (no calibration) lands within 2 mm of the calibrated fit, the
 #   subject as --layout is the start (held: the --subject fit byte for byte;
-#   calibrated again on its take: lengths move under 1 %), and
+#   calibrated again on its take: lengths move under 1 %), progress on a
+#   terminal names every stage in order (none when stderr is a file), and
 #   a plain layout as --subject, --subject with --neutral or with --layout, and
 #   --save-subject with --clip fail clearly, and an unwritable --save-subject
 #   or --report fails before the fit with no clip written; bad tracks (unknown tag,
@@ -186,6 +187,20 @@ assert sub["mpjpe_mm"] <= cal["mpjpe_mm"] + 1.0, (sub["mpjpe_mm"], cal["mpjpe_mm
 EOF
     else
         fail "fit --subject: $(cat "$T/fits.err")"
+    fi
+    # Progress on a terminal (script(1) gives the fit one): every stage in
+    # order, then the end; none when stderr is a file (the fits above).
+    if command -v script >/dev/null; then
+        script -qec "'$POISE' fit --tracks '$S/tracks.csv' --rig '$S/rig.json' --layout \
+            '$S/layout.json' -o '$T/progress.bvh'" /dev/null >"$T/progress.txt" 2>&1
+        got=$(tr '\r' '\n' <"$T/progress.txt" | sed -n 's/^fit: \([a-z]*\), stage \([0-9]*\) of \([0-9]*\).*/\1 \2\/\3/p' | tr '\n' ' ')
+        want="tracking 1/6 calibrating 2/6 tracking 3/6 calibrating 4/6 tracking 5/6 smoothing 6/6 "
+        if [ "$got" = "$want" ] && grep -q "fit: done in" "$T/progress.txt" && [ ! -s "$T/fitt.err" ]; then
+            echo "progress on a terminal: $got"
+            ok
+        else
+            fail "progress on a terminal: '$got' (want '$want'), stderr to a file: $(wc -c <"$T/fitt.err") bytes"
+        fi
     fi
     # A subject as --layout: its body is the start, not the default one. Held
     # (--no-placements --no-proportions) it is the --subject fit byte for byte;
