@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static char *dup_printf(const char *a, const char *b, long n) {
@@ -78,6 +79,9 @@ int poise_atomic_write(const char *path, const void *data, size_t len, poise_err
 }
 
 int poise_atomic_probe(const char *path, poise_error *err) {
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+        return poise_error_set(err, "%s: is a directory, not a file", path);
     poise_atomic_file af;
     if (poise_atomic_open(&af, path, err)) return -1;
     poise_atomic_abort(&af);

@@ -107,7 +107,9 @@ int cli_parse_frame_range(const char *what, const char *s, int open_ends, int si
     size_t n1 = colon ? (size_t)(colon - s) : strlen(s);
     const char *b = colon ? colon + 1 : s;
     if (parse_range_end(s, n1, first) || parse_range_end(b, strlen(b), last))
-        return cli_fail("%s '%s': frame numbers must be non-negative integers", what, s);
+        return cli_fail("%s '%s': frame numbers must be non-negative integers (at most 9 "
+                        "digits)",
+                        what, s);
     if (!open_ends && (*first < 0 || *last < 0))
         return cli_fail("%s '%s': expected %s (both ends given)", what, s, forms);
     if (*first >= 0 && *last >= 0 && *first > *last)

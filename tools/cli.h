@@ -22,7 +22,8 @@ void cli_warn(const char *fmt, ...)
  * each non-NULL paths[i] (poise_atomic_probe), else prints the first one's
  * error and returns 1, so a bad output path fails before the work. */
 int cli_check_outputs(const char *const *paths, int n);
-/* Parses a frame range "A:B" (0-based, inclusive, A <= B). open_ends: "A:" and
+/* Parses a frame range "A:B" (0-based, inclusive, A <= B; each end up to 9
+ * digits, no sign or space). open_ends: "A:" and
  * ":B" leave that end open (-1). single: "A" alone is the one frame A:A. 0 on
  * success; else prints "<what> '<s>': <why>" and returns 1. */
 int cli_parse_frame_range(const char *what, const char *s, int open_ends, int single, long *first,

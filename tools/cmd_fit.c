@@ -122,8 +122,8 @@ static const char fit_help[] =
     "            -o rom.bvh --save-subject anna.json\n"
     "  poise fit --tracks take2.csv --rig rig.json --subject anna.json -o take2.bvh\n"
     "\n"
-    "--tracks shows its stage (tracking, calibrating, smoothing) and the time so\n"
-    "far on stderr when that is a terminal. Exit status 0 on success; on failure\n"
+    "--tracks shows each stage (tracking, calibrating, smoothing) and the time it\n"
+    "started on stderr when that is a terminal. Exit status 0 on success; on failure\n"
     "one line 'poise: error: ...' on stderr and no output file is written.\n";
 
 typedef struct fit_args {
@@ -432,10 +432,12 @@ static int write_tracks_report(const fit_args *a, const poise_rig *rig,
     return rc;
 }
 
-/* Progress of fit --tracks on a terminal: the stage and the time so far, on
- * one line rewritten in place (a 30 frames/s take calibrates for a minute). */
+/* Progress of fit --tracks on a terminal: each stage and the time when it
+ * started, on one line rewritten in place (a 30 frames/s take calibrates for a
+ * minute). */
 typedef struct fit_progress {
     struct timespec t0;
+    int open; /* a line without its newline is on the terminal */
 } fit_progress;
 
 static void fit_progress_line(void *ctx, const char *stage, int done, int total) {
@@ -444,9 +446,10 @@ static void fit_progress_line(void *ctx, const char *stage, int done, int total)
     clock_gettime(CLOCK_MONOTONIC, &t);
     double s = (double)(t.tv_sec - p->t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - p->t0.tv_nsec);
     if (done >= total)
-        fprintf(stderr, "\rfit: done in %.1f s%24s\n", s, "");
+        fprintf(stderr, "\rfit: done in %.1f s\033[K\n", s);
     else
-        fprintf(stderr, "\rfit: %s, stage %d of %d, %.0f s   ", stage, done + 1, total, s);
+        fprintf(stderr, "\rfit: %s, stage %d of %d, %.0f s\033[K", stage, done + 1, total, s);
+    p->open = done < total;
     fflush(stderr);
 }
 
@@ -523,13 +526,14 @@ static int fit_tracks_main(const fit_args *a) {
         opt.final_calibration_frames = 3 * (int)a->calibration_frames;
     }
     opt.threads = (int)a->threads;
-    fit_progress progress;
+    fit_progress progress = {.open = 0};
     clock_gettime(CLOCK_MONOTONIC, &progress.t0);
     if (isatty(STDERR_FILENO)) opt.progress = fit_progress_line, opt.progress_ctx = &progress;
     if (a->subject || layout.has_body) opt.body = &subject_body;
     if (a->subject) opt.fit_placements = opt.fit_proportions = 0;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {
+        if (progress.open) fputc('\n', stderr); /* the error on a line of its own */
         cli_fail("%s: %s", a->tracks, err.message);
         goto done;
     }

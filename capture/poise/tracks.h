@@ -36,13 +36,13 @@ typedef struct poise_track_row {
     double margin;
 } poise_track_row;
 
-/* A set of detections plus metadata. Owns rows and names. Zero-initialise. */
 /* The frame rates a track file, the tracker and the fit accept, frames per
  * second (a '# fps:' outside them is an error; a video reporting one is taken
  * as unknown). */
 #define POISE_FPS_MIN 0.1
 #define POISE_FPS_MAX 1000.0
 
+/* A set of detections plus metadata. Owns rows and names. Zero-initialise. */
 typedef struct poise_tracks {
     poise_track_row *rows;
     size_t count, capacity;

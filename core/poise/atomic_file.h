@@ -32,9 +32,11 @@ int poise_atomic_commit(poise_atomic_file *af, poise_error *err);
 /* Closes and removes the temporary file; the old file is untouched. */
 void poise_atomic_abort(poise_atomic_file *af);
 
-/* Whether a file can be written at path: creates and removes its temporary
- * file (path itself is not touched). For commands that work long before they
- * write: a bad output path fails before the work, not after it. 0 if it can;
+/* Whether a file can be created beside path: path must not be a directory,
+ * and its temporary file is created and removed (path itself is not
+ * touched). For commands that work long before they write: a bad output
+ * path fails before the work, not after it. It cannot promise the final
+ * rename (a file at path the directory forbids replacing). 0 if it can;
  * else err names path and why. */
 int poise_atomic_probe(const char *path, poise_error *err);
 

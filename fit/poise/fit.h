@@ -223,7 +223,9 @@ typedef struct poise_fit_tracks_options {
      * proportions of `height`; a bone no tag below it sees keeps its start. */
     int fit_proportions;
     /* Huber loss scale, pixels (default 2): corners further off than this
-     * count linearly (a bad detection cannot drag the body). */
+     * count linearly (a bad detection cannot drag the body). In the subject
+     * calibration it applies to a detection's 4 corners together (the norm
+     * of their 8 residuals; poise_ceres_calibrate_subject). */
     double huber_px;
     /* Weight of the second-difference smoothness prior, pixels of residual per
      * (metre or radian) of x_f - 2 x_{f-1} + x_{f-2} at 30 frames/s (default

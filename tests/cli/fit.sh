@@ -239,6 +239,7 @@ EOF
         --save-subject "$T/no-such-dir/s.json"
     expect_error "unwritable --report" "no-such-dir/r.json" "$POISE" fit --clip "$WALK" \
         -o "$T/bad.bvh" --report "$T/no-such-dir/r.json"
+    expect_error "-o a directory" "is a directory" "$POISE" fit --clip "$WALK" -o "$T"
     # Bad tracks.
     head -n 20 "$S/tracks.csv" | sed -E '$ s/^([0-9]+),([0-9]+),[0-9]+,/\1,\2,999,/' >"$T/badtag.csv"
     expect_error "unknown tag" "999" "$POISE" fit --tracks "$T/badtag.csv" --rig "$S/rig.json" \
