@@ -10,24 +10,13 @@
 # joints and frames, and issue 6's hard target (MPJPE <= 15 mm).
 # Usage: bench/fit_tracks_hard.sh [POISE_BIN] [WORK_DIR]
 set -u
-here=$(cd "$(dirname "$0")" && pwd)
-P=${1:-${POISE_BIN:-$here/../build/tools/poise}}
-W=${2:-${TMPDIR:-/tmp}/poise-bench-fit-hard}
-S=$W/hard
-small="--decimate 1 --upsample 2 --min-white-black-diff 15 --follow 8 --refine-corners 1"
-mkdir -p "$W"
-if [ ! -s "$S/tracks.csv" ]; then
-    echo "synthesising and tracking hard at 30 frames/s into $S (~10 min)"
-    "$P" synth "$here/../data-synthetic/scenes/hard.json" -o "$S" --fps 30 --no-calibration \
-        >"$W/synth.log" 2>&1 || { cat "$W/synth.log"; exit 1; }
-    "$P" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi $small \
-        -o "$S/tracks.csv" >"$W/track.log" 2>&1 || { cat "$W/track.log"; exit 1; }
-fi
+source "$(dirname "$0")/lib.bash" "${TMPDIR:-/tmp}/poise-bench-fit-hard" "$@"
+# the small-tag options (docs/tracking.md); the render and tracking take ~10 min
+bench_scene hard 30 --decimate 1 --upsample 2 --min-white-black-diff 15 --follow 8 \
+    --refine-corners 1
 echo "fit --tracks hard (30 frames/s, 3 cameras), load $(cut -d' ' -f1-3 /proc/loadavg)"
-TIMEFORMAT="%R %U %S"
-t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-    --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" >/dev/null 2>"$W/fit.err"; } 2>&1) ||
-    { cat "$W/fit.err"; exit 1; }
+t=$(bench_time "$W/fit.err" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" \
+    --layout "$S/layout.json" --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json") || exit 1
 "$P" eval "$S/truth.bvh" "$W/fit.bvh" --json >"$W/eval.json" || exit 1
 /usr/bin/python3 - "$W/fit.json" "$W/eval.json" $t <<'EOF'
 import json, sys

@@ -11,25 +11,14 @@
 # same performer.
 # Usage: bench/fit_tracks_studio4.sh [POISE_BIN] [WORK_DIR] [RUNS]
 set -u
-here=$(cd "$(dirname "$0")" && pwd)
-P=${1:-${POISE_BIN:-$here/../build/tools/poise}}
-W=${2:-${TMPDIR:-/tmp}/poise-bench-fit-tracks}
+source "$(dirname "$0")/lib.bash" "${TMPDIR:-/tmp}/poise-bench-fit-tracks" "$@"
 runs=${3:-1}
-S=$W/studio4
-mkdir -p "$W"
-if [ ! -s "$S/tracks.csv" ]; then
-    "$P" synth "$here/../data-synthetic/scenes/studio4.json" -o "$S" --fps 10 --no-calibration \
-        >"$W/synth.log" 2>&1 || { cat "$W/synth.log"; exit 1; }
-    "$P" track --rig "$S/rig.json" "$S"/cam0.avi "$S"/cam1.avi "$S"/cam2.avi "$S"/cam3.avi \
-        --decimate 1 -o "$S/tracks.csv" >"$W/track.log" 2>&1 || { cat "$W/track.log"; exit 1; }
-fi
+bench_scene studio4 10 --decimate 1
 echo "fit --tracks studio4 (10 frames/s, 4 cameras), load $(cut -d' ' -f1-3 /proc/loadavg)"
 for r in $(seq 1 "$runs"); do
-    TIMEFORMAT="%R %U %S"
-    t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --layout "$S/layout.json" \
-        --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" --save-subject "$W/subject.json" \
-        >/dev/null 2>"$W/fit.err"; } 2>&1) ||
-        { cat "$W/fit.err"; exit 1; }
+    t=$(bench_time "$W/fit.err" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" \
+        --layout "$S/layout.json" --neutral 0:1 -o "$W/fit.bvh" --report "$W/fit.json" \
+        --save-subject "$W/subject.json") || exit 1
     "$P" eval "$S/truth.bvh" "$W/fit.bvh" --json >"$W/eval.json" || exit 1
     /usr/bin/python3 - "$W/fit.json" "$W/eval.json" $t <<'EOF'
 import json, sys
@@ -43,10 +32,9 @@ print("  %d frames: %.2f s wall, %.2f s CPU; calibration %.2f s, final tracking 
 EOF
 done
 for r in $(seq 1 "$runs"); do
-    TIMEFORMAT="%R %U %S"
-    t=$({ time "$P" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" --subject "$W/subject.json" \
-        -o "$W/fit_subject.bvh" --report "$W/fit_subject.json" >/dev/null 2>"$W/fit.err"; } 2>&1) ||
-        { cat "$W/fit.err"; exit 1; }
+    t=$(bench_time "$W/fit.err" fit --tracks "$S/tracks.csv" --rig "$S/rig.json" \
+        --subject "$W/subject.json" -o "$W/fit_subject.bvh" --report "$W/fit_subject.json") ||
+        exit 1
     "$P" eval "$S/truth.bvh" "$W/fit_subject.bvh" --json >"$W/eval_subject.json" || exit 1
     /usr/bin/python3 - "$W/fit_subject.json" "$W/eval_subject.json" $t <<'EOF'
 import json, sys
