@@ -430,8 +430,9 @@ namespace {
 // block of 8 residuals (the Huber loss then judges the detection as a whole):
 // a quarter of the blocks for Ceres' Schur elimination to visit. The 48-DOF
 // frame blocks have no template specialisation, and the dynamic-size
-// eliminator's per-block work was half the calibration's time (bench at 10
-// frames/s: whole fit 9.3 -> 7.8 s, MPJPE 1.04 mm either way).
+// eliminator, mostly per-block work, was half of the whole fit's time (bench
+// at 10 frames/s: whole fit 9.3 -> 7.8 s, calibration 8.2 -> 6.7 s, MPJPE
+// 1.04 mm either way).
 template <int N>
 class SubjectTagCost : public ceres::SizedCostFunction<2 * N, POISE_DOF_COUNT, kNB, 6> {
   public:

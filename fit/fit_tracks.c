@@ -990,18 +990,20 @@ static int validate(tracks_fit *T, long ndet, poise_error *err) {
     return 0;
 }
 
-/* The fit's stages for opt->progress: each call announces the next stage
- * ("done" after the last). */
+/* The fit's stages for opt->progress: stage() announces the next one, and
+ * stages_done() the end. */
 typedef struct stage_meter {
     const poise_fit_tracks_options *opt;
     int done, total;
 } stage_meter;
 
 static void stage(stage_meter *m, const char *name) {
-    int finished = !strcmp(name, "done");
-    if (m->opt->progress)
-        m->opt->progress(m->opt->progress_ctx, name, finished ? m->total : m->done, m->total);
-    if (!finished) m->done++;
+    if (m->opt->progress) m->opt->progress(m->opt->progress_ctx, name, m->done, m->total);
+    m->done++;
+}
+
+static void stages_done(const stage_meter *m) {
+    if (m->opt->progress) m->opt->progress(m->opt->progress_ctx, "done", m->total, m->total);
 }
 
 int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
@@ -1116,7 +1118,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         if (smooth_clip(&T, poses, flagged, err)) goto done;
     }
     if (measure(&T, poses, flagged, res, err)) goto done;
-    stage(&meter, "done");
+    stages_done(&meter);
     res->body = T.body;
     res->nframes = nframes;
     res->poses = poses, poses = NULL;

@@ -1,3 +1,4 @@
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #include "cli.h"
 
 #include "poise/atomic_file.h"
@@ -8,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 int cli_fail(const char *fmt, ...) {
     va_list ap;
@@ -115,4 +117,10 @@ int cli_parse_frame_range(const char *what, const char *s, int open_ends, int si
     if (*first >= 0 && *last >= 0 && *first > *last)
         return cli_fail("%s '%s': first frame %ld is after last frame %ld", what, s, *first, *last);
     return 0;
+}
+
+double cli_now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

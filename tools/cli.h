@@ -28,6 +28,8 @@ int cli_check_outputs(const char *const *paths, int n);
  * success; else prints "<what> '<s>': <why>" and returns 1. */
 int cli_parse_frame_range(const char *what, const char *s, int open_ends, int single, long *first,
                           long *last);
+/* Seconds on the monotonic clock (for elapsed times in progress and reports). */
+double cli_now_s(void);
 /* True if s is "-h" or "--help". */
 int cli_is_help(const char *s);
 /* Parses a finite double; 0 on success, else prints an error naming the option. */

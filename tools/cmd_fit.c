@@ -1,11 +1,10 @@
 /* poise fit: the canonical body fitted to a recorded clip of any rig
  * (--clip) or to AprilTag tracks (--tracks). */
-#define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty */
+#define _POSIX_C_SOURCE 200809L /* isatty */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <jansson.h>
@@ -436,15 +435,13 @@ static int write_tracks_report(const fit_args *a, const poise_rig *rig,
  * started, on one line rewritten in place (a 30 frames/s take calibrates for a
  * minute). */
 typedef struct fit_progress {
-    struct timespec t0;
+    double t0;
     int open; /* a line without its newline is on the terminal */
 } fit_progress;
 
 static void fit_progress_line(void *ctx, const char *stage, int done, int total) {
     fit_progress *p = ctx;
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    double s = (double)(t.tv_sec - p->t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - p->t0.tv_nsec);
+    double s = cli_now_s() - p->t0;
     if (done >= total)
         fprintf(stderr, "\rfit: done in %.1f s\033[K\n", s);
     else
@@ -475,14 +472,12 @@ static int fit_tracks_main(const fit_args *a) {
         cli_fail_err(&err);
         goto done;
     }
-    /* A subject as --layout: its body is the calibration's start (else the
-     * default body would silently replace the proportions it carries). */
-    if (!a->subject && layout.has_body && poise_layout_body(&layout, &subject_body, &err)) {
-        cli_fail("fit: %s: %s", a->layout, err.message);
-        goto done;
-    }
-    if (a->subject && poise_layout_body(&layout, &subject_body, &err)) {
-        cli_fail("fit: %s: %s%s", a->subject, err.message,
+    /* --subject needs a body; a subject given as --layout brings one too, the
+     * calibration's start (else the default body would silently replace the
+     * proportions it carries). */
+    const int with_body = a->subject || layout.has_body;
+    if (with_body && poise_layout_body(&layout, &subject_body, &err)) {
+        cli_fail("fit: %s: %s%s", a->subject ? a->subject : a->layout, err.message,
                  layout.has_body ? ""
                                  : ": not a subject file (poise fit --save-subject writes one; "
                                    "a layout goes with --layout)");
@@ -526,10 +521,9 @@ static int fit_tracks_main(const fit_args *a) {
         opt.final_calibration_frames = 3 * (int)a->calibration_frames;
     }
     opt.threads = (int)a->threads;
-    fit_progress progress = {.open = 0};
-    clock_gettime(CLOCK_MONOTONIC, &progress.t0);
+    fit_progress progress = {cli_now_s(), 0};
     if (isatty(STDERR_FILENO)) opt.progress = fit_progress_line, opt.progress_ctx = &progress;
-    if (a->subject || layout.has_body) opt.body = &subject_body;
+    if (with_body) opt.body = &subject_body;
     if (a->subject) opt.fit_placements = opt.fit_proportions = 0;
     if (poise_fit_tracks(det, (long)tracks.count, nframes, rig.cameras, rig.ncameras, tags,
                          layout.ntags, &opt, &res, &err)) {

@@ -9,7 +9,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -169,12 +168,6 @@ static int write_json(const char *path, json_t *j, poise_error *err) {
     return rc;
 }
 
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 static const char *dir_of(const char *path, char *buf, size_t n) {
     snprintf(buf, n, "%s", path);
     char *s = strrchr(buf, '/');
@@ -187,7 +180,7 @@ static const char *dir_of(const char *path, char *buf, size_t n) {
 static void restyle_one(const restyle_args *a, const char *in, const char *out, int fit_threads,
                         clip_outcome *o) {
     memset(o, 0, sizeof *o);
-    double t0 = now_s();
+    double t0 = cli_now_s();
     poise_error err;
     poise_error_clear(&err);
     poise_clip clip;
@@ -295,7 +288,7 @@ static void restyle_one(const restyle_args *a, const char *in, const char *out, 
     o->frames = clip.nframes;
     o->fps = 1.0 / clip.frame_time;
     o->phases = o->r.contacts.nphases;
-    o->total_s = now_s() - t0;
+    o->total_s = cli_now_s() - t0;
     goto done;
 fail:
     o->ok = 0;
@@ -391,7 +384,7 @@ static int run_batch(const restyle_args *a) {
     }
     b.tty = isatty(2);
     pthread_mutex_init(&b.lock, NULL);
-    double t0 = now_s();
+    double t0 = cli_now_s();
     int jobs = a->jobs > 0 ? a->jobs : 2;
     if (jobs > b.n) jobs = b.n > 0 ? b.n : 1;
     pthread_t th[64];
@@ -416,7 +409,7 @@ static int run_batch(const restyle_args *a) {
         }
         json_array_append_new(clips, outcome_json(b.in[i], b.out[i], &b.res[i]));
     }
-    double wall = now_s() - t0;
+    double wall = cli_now_s() - t0;
     printf("batch: %d clips, %d restyled, %d failed, %ld frames, %.2f s (%d jobs)\n", b.n,
            b.n - failed, failed, frames, wall, jobs);
     int rc = failed ? 1 : 0;

@@ -1,10 +1,9 @@
 /* poise track: AprilTag tracks from videos (one per rig camera) or stills. */
-#define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty */
+#define _POSIX_C_SOURCE 200809L /* isatty */
 #include <jansson.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -75,17 +74,11 @@ typedef struct progress_state {
     double t0;
 } progress_state;
 
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 static void on_progress(void *ctx, long done, long total) {
     progress_state *ps = ctx;
     (void)total;
     if (!ps->tty) return;
-    double dt = now_s() - ps->t0;
+    double dt = cli_now_s() - ps->t0;
     if (ps->total > 0)
         fprintf(stderr, "\rtrack: %ld/%ld camera-frames (%.0f%%), %.0f frames/s ", done, ps->total,
                 100.0 * done / ps->total, dt > 0 ? done / dt : 0);
@@ -230,14 +223,14 @@ int cmd_track(int argc, char **argv) {
             ew[c] = rig.cameras[c].width, eh[c] = rig.cameras[c].height;
     }
 
-    progress_state ps = {!quiet && isatty(2), 0, now_s()};
+    progress_state ps = {!quiet && isatty(2), 0, cli_now_s()};
     o.progress = on_progress, o.progress_ctx = &ps;
     poise_tracks tracks = {0};
     poise_track_stats st;
-    double t0 = now_s();
+    double t0 = cli_now_s();
     int trc = images ? poise_track_images(inputs, ninputs, &o, &tracks, &st, &err)
                      : poise_track_videos(inputs, ninputs, ew, eh, &o, &tracks, &st, &err);
-    double secs = now_s() - t0;
+    double secs = cli_now_s() - t0;
     if (ps.tty) fputc('\n', stderr);
     free(ew), free(eh);
     if (trc) {
