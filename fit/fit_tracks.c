@@ -106,6 +106,25 @@ static double smoothness_weight(const tracks_fit *T) {
     return T->opt->smoothness * rate * rate;
 }
 
+/* The clip smoother's bridge of a gap every camera missed
+ * (poise_ceres_smooth_corners; docs/fitting.md, fit10): minimum jerk with
+ * time scale GAP_JERK_S (a gap much shorter is bridged nearly as a quintic,
+ * a much longer one nearly as a cubic, which cannot overshoot on the ends'
+ * accelerations), the second difference dropped on the observed frames
+ * within GAP_EDGE_S of it. studio4 at 30 frames/s, 30 % dropped and three
+ * 10-frame gaps, saved subject: the gaps' frames 10.3 -> 5.5 mm (MPJPE 1.18
+ * -> 0.98 mm; 0.1 s: 6.0 mm; no edges: 8.3 mm). At 10 frames/s, edges of
+ * 0.2 s took a 1 s gap in a turn from 187 to 265 mm: frames that far apart do
+ * not show its acceleration. */
+#define GAP_JERK_S (1.0 / 3.0)
+#define GAP_EDGE_S (1.0 / 15.0)
+static double gap_jerk_weight(const tracks_fit *T) {
+    return smoothness_weight(T) * T->opt->fps * GAP_JERK_S;
+}
+static int gap_edge_frames(const tracks_fit *T) {
+    return (int)lround(T->opt->fps * GAP_EDGE_S);
+}
+
 /* ---- initialisation from the tags seen ---- */
 
 /* World positions of the 4 corners of one detection from its homography: the
@@ -532,7 +551,8 @@ static int smooth_chain_run(smooth_chain *c) {
             }
         }
         if (poise_ceres_smooth_corners(&T->body, T->cams, c->corners, c->frame_of, n, k, s - a,
-                                       c->hold, T->opt->huber_px, smoothness_weight(T), &o,
+                                       c->hold, T->opt->huber_px, smoothness_weight(T),
+                                       gap_jerk_weight(T), gap_edge_frames(T), &o,
                                        c->poses + (a - c->pose0), NULL, &c->err))
             return -1;
         if (e == c->end) break;

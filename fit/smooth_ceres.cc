@@ -55,6 +55,70 @@ struct SecondDifference3 {
     double w_;
 };
 
+// w * (x[f+2] - 3 x[f+1] + 3 x[f] - x[f-1]) on the root position and the
+// angles, and for the root orientation the second difference of its three
+// angular steps: the third difference (jerk) of SecondDifference3's terms.
+struct ThirdDifference4 {
+    ThirdDifference4(const poise_quat *q0, double w) : w_(w) {
+        for (int i = 0; i < 4; i++)
+            q0_[i] = q0[i];
+    }
+    template <typename T>
+    bool operator()(const T *a, const T *b, const T *c, const T *d, T *r) const {
+        for (int i = 0; i < POISE_DOF_COUNT; i++)
+            if (i < 3 || i >= 6) r[i] = T(w_) * (d[i] - T(3) * c[i] + T(3) * b[i] - a[i]);
+        const T *x[4] = {a, b, c, d};
+        T q[4][4], step[3][3];
+        for (int k = 0; k < 4; k++)
+            frame_rotation(x[k], q0_[k], q[k]);
+        for (int k = 0; k < 3; k++) {
+            const T inv[4] = {q[k][0], -q[k][1], -q[k][2], -q[k][3]};
+            T s[4];
+            ceres::QuaternionProduct(q[k + 1], inv, s);
+            ceres::QuaternionToAngleAxis(s, step[k]);
+        }
+        for (int i = 0; i < 3; i++)
+            r[3 + i] = T(w_) * (step[2][i] - T(2) * step[1][i] + step[0][i]);
+        return true;
+    }
+    poise_quat q0_[4];
+    double w_;
+};
+
+// Each frame's part in bridging a gap (a run of frames without a corner, with
+// a frame that has corners or is held on each side, within the run).
+enum FrameRole { kObserved, kGap, kGapEdge };
+
+std::vector<FrameRole> frame_roles(const int *frame_of, int n, int k, int nconst, int reach) {
+    std::vector<int> corners(static_cast<size_t>(k), 0);
+    for (int i = 0; i < n; i++)
+        corners[frame_of[i]]++;
+    auto known = [&](int f) { return f < nconst || corners[f] > 0; };
+    std::vector<FrameRole> role(static_cast<size_t>(k), kObserved);
+    for (int f = 0; f < k;) {
+        if (known(f)) {
+            f++;
+            continue;
+        }
+        int end = f;
+        while (end < k && !known(end))
+            end++;
+        // Open at the run's end (nothing after it within the run): left to the
+        // second difference and the start prior (the next run, which overlaps
+        // this one's last frames, sees its far side).
+        if (f > 0 && end < k) {
+            for (int g = f; g < end; g++)
+                role[g] = kGap;
+            for (int g = std::max(0, f - reach); g < f; g++)
+                role[g] = kGapEdge;
+            for (int g = end; g < std::min(k, end + reach); g++)
+                role[g] = kGapEdge;
+        }
+        f = end;
+    }
+    return role;
+}
+
 // w * (x - start) on the angles, and on the neck twist the rest prior of the
 // frame-by-frame solve: what holds a direction no corner and no neighbour sees.
 class StartPrior : public ceres::SizedCostFunction<POISE_ANGLE_COUNT, POISE_DOF_COUNT> {
@@ -97,12 +161,15 @@ void apply_fixed(ceres::Problem *problem, double *x, const std::vector<int> &fix
 extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_camera *cameras,
                                           const poise_ceres_corner *corners, const int *frame_of,
                                           int n, int k, int nconst, const unsigned char *hold,
-                                          double huber_px, double smooth,
-                                          const poise_ceres_options *opt, poise_pose *poses,
-                                          poise_ceres_summary *summary, poise_error *err) {
+                                          double huber_px, double smooth, double gap_jerk,
+                                          int gap_reach, const poise_ceres_options *opt,
+                                          poise_pose *poses, poise_ceres_summary *summary,
+                                          poise_error *err) {
     poise_ceres::quiet();
     auto t0 = std::chrono::steady_clock::now();
     if (k < 1 || nconst < 0 || nconst > k) return poise_error_set(err, "clip smoother: bad frames");
+    if (!(gap_jerk >= 0) || gap_reach < 0)
+        return poise_error_set(err, "clip smoother: bad gap weight or reach");
     poise_ceres_options o = poise_ceres::options_or_default(opt);
     std::vector<double> x(static_cast<size_t>(k) * POISE_DOF_COUNT);
     std::vector<FkCache> cache(static_cast<size_t>(k));
@@ -126,18 +193,39 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
         problem.AddResidualBlock(new CornerCost(&cache[f], &cameras[corners[i].camera], corners[i]),
                                  huber_px > 0 ? &loss : nullptr, X(f));
     }
-    for (int f = 1; f + 1 < k; f++)
+    // Gaps: the third difference over every window that reaches into one
+    // (gap_jerk > 0). Their observed edges (gap_reach frames each side) drop
+    // the second difference, whose zero-acceleration pull would otherwise
+    // meet the gap's ends; the gap's own frames keep it beside the third.
+    std::vector<FrameRole> role = gap_jerk > 0 ? frame_roles(frame_of, n, k, nconst, gap_reach)
+                                               : std::vector<FrameRole>(k, kObserved);
+    auto bridging = [&](int f) { return role[f] != kObserved; };
+    for (int f = 1; f + 2 < k; f++) {
+        if (!(role[f] == kGap || role[f + 1] == kGap || (bridging(f) && bridging(f + 1)))) continue;
+        const poise_quat q0[4] = {cache[f - 1].q0, cache[f].q0, cache[f + 1].q0, cache[f + 2].q0};
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ThirdDifference4, POISE_DOF_COUNT, POISE_DOF_COUNT,
+                                            POISE_DOF_COUNT, POISE_DOF_COUNT, POISE_DOF_COUNT>(
+                new ThirdDifference4(q0, gap_jerk)),
+            nullptr, X(f - 1), X(f), X(f + 1), X(f + 2));
+    }
+    for (int f = 1; f + 1 < k; f++) {
+        if (role[f] == kGapEdge) continue;
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<SecondDifference3, POISE_DOF_COUNT, POISE_DOF_COUNT,
                                             POISE_DOF_COUNT, POISE_DOF_COUNT>(
                 new SecondDifference3(cache[f - 1].q0, cache[f].q0, cache[f + 1].q0, smooth)),
             nullptr, X(f - 1), X(f), X(f + 1));
+    }
     // The damping of the frame-by-frame solve, per metre at ~1000 px per metre.
+    // Not in a gap: its neighbours hold it, and the damping would pull it to
+    // the linear interpolation it starts from.
     const double prior_w = o.damping * 1000.0;
     for (int f = nconst; f < k; f++)
-        problem.AddResidualBlock(
-            new StartPrior(X(f), prior_w, o.hold_neck_twist ? POISE_DOF_NECK_Y : -1, 20.0), nullptr,
-            X(f));
+        if (role[f] != kGap)
+            problem.AddResidualBlock(
+                new StartPrior(X(f), prior_w, o.hold_neck_twist ? POISE_DOF_NECK_Y : -1, 20.0),
+                nullptr, X(f));
     // Fixed DOFs per frame: the caller's hold, then the limits' active set (an
     // angle that leaves its range is clamped and held; one the data pull back
     // inside is released), as poise_ceres_solve_pose_with_limits does per frame.

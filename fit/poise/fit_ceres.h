@@ -171,6 +171,13 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
  * frame (the second difference of poise_ceres_fit_corners, root orientation
  * through the change of its angular step), plus opt->damping towards the
  * start and, with opt->hold_neck_twist, that solve's neck-twist rest prior.
+ * A gap (frames without a corner, with a frame that has corners or is held on
+ * each side within the run) is bridged by minimum jerk when gap_jerk > 0:
+ * gap_jerk^2 |x[f+2] - 3 x[f+1] + 3 x[f] - x[f-1]|^2 over every window that
+ * reaches into it, the gap's frames without the damping, and the gap_reach
+ * observed frames each side without the second difference (so the motion's
+ * accelerations there come from the data). gap_jerk 0: a gap is bridged by
+ * the second difference and the damping like any frame.
  * The first nconst frames are held as given (the end of the previous run, so
  * that runs join smoothly). hold (k x 48 flags, may be NULL): DOFs held at
  * their start (angles of a joint no tag of whose subtree is seen from there on
@@ -180,7 +187,8 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
 int poise_ceres_smooth_corners(const poise_body *body, const struct poise_camera *cameras,
                                const poise_ceres_corner *corners, const int *frame_of, int n, int k,
                                int nconst, const unsigned char *hold, double huber_px,
-                               double smooth, const poise_ceres_options *opt, poise_pose *poses,
+                               double smooth, double gap_jerk, int gap_reach,
+                               const poise_ceres_options *opt, poise_pose *poses,
                                poise_ceres_summary *summary, poise_error *err);
 
 /* The bones both calibrations fit: those whose length moves a joint (lumbar,

@@ -13,14 +13,15 @@
 #     +0.62 %];
 #   - 30 % of the detections dropped at random plus three 10-frame gaps (every
 #     camera blind for 1/3 s): the gaps are flagged and bridged; MPJPE printed
-#     and bounded at 3 mm. The issue's "grows by at most 50 %" is NOT met
-#     [1.37 mm, +97 %; the gap frames alone, bridged by the clip smoother
-#     over 1/3 s of fast motion, cost ~+65 %; docs/fitting.md];
+#     and bounded at 3 mm. Calibrating itself on these tracks, the issue's
+#     "grows by at most 50 %" is NOT met [1.16 mm, +66 %: the frames outside
+#     the gaps 0.97 mm; the gaps, bridged by minimum jerk, 5.6 mm;
+#     docs/fitting.md, fit10];
 #   - the capture-session workflow: the subject saved from the full fit
-#     (--save-subject) tracks two takes (--subject, no calibration): the
-#     dropped tracks above (bounded at 3 mm) [1.18 mm, +70 %], and 30 % dropped
-#     plus three 10-frame gaps per tag, each tag hidden from every camera
-#     while the others are seen: MPJPE grows by at most 50 % [0.80 mm, +15 %].
+#     (--save-subject) tracks two takes (--subject, no calibration), and on
+#     each MPJPE grows by at most 50 %: the dropped tracks above [0.98 mm,
+#     +39 %], and 30 % dropped plus three 10-frame gaps per tag, each tag
+#     hidden from every camera while the others are seen [0.80 mm, +15 %].
 #     That take fitted with --threads 1 is byte-identical (the tracking and
 #     the smoother run as two halves side by side at 706 frames).
 #     Self-calibrated, three such draws give 1.0-1.2 mm (+47-75 %: from the
@@ -170,7 +171,7 @@ for name, what in (("dropped_subject", "30 % dropped + three 10-frame gaps (all 
 occluded = json.load(open(d + "/occluded_subject.eval.json"))["mpjpe_mm"]
 dropped = json.load(open(d + "/dropped_subject.eval.json"))["mpjpe_mm"]
 assert occluded <= 1.5 * base, (occluded, base)
-assert dropped <= 3.0, dropped
+assert dropped <= 1.5 * base, (dropped, base)
 EOF
     else
         fail "fit --subject: $(cat "$T/dropped_subject.err" "$T/occluded_subject.err" 2>/dev/null)"

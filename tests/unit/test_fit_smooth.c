@@ -5,8 +5,9 @@
  * with 0.3 px of Gaussian noise, and no corner at all in frames 25-34 (a
  * 10-frame gap). Started from per-frame corner fits (the gap interpolated
  * linearly between frames 24 and 35), it must:
- * 1. bridge the gap by the motion on both sides: the gap's mean joint error
- *    at most half the linear interpolation's;
+ * 1. bridge the gap by the motion on both sides (minimum jerk): the gap's
+ *    mean joint error at most 1/10 of the linear interpolation's [2.9 vs
+ *    95.4 mm; 25.1 mm with the second difference alone, gap_jerk 0];
  * 2. not lose the observed frames: their mean joint error no worse than the
  *    per-frame fits' plus 10 %;
  * 3. hold the first nconst frames and every held DOF exactly as given;
@@ -129,8 +130,8 @@ int main(void) {
         }
     memcpy(out, start, sizeof out);
     poise_ceres_summary sum;
-    int rc = poise_ceres_smooth_corners(&b, cams, corners, frame_of, n, NF, 2, hold, 2.0, 5.0, &o,
-                                        out, &sum, &err);
+    int rc = poise_ceres_smooth_corners(&b, cams, corners, frame_of, n, NF, 2, hold, 2.0, 5.0, 50.0,
+                                        2, &o, out, &sum, &err);
     CHECK(rc == 0, "smoother failed: %s", err.message);
     check_note("smoother: %d iterations, cost %.1f -> %.1f, %.2f s", sum.iterations,
                sum.initial_cost, sum.final_cost, sum.time_s);
@@ -148,7 +149,7 @@ int main(void) {
     obs_start /= nobs, obs_smooth /= nobs;
     check_note("10-frame gap: mean joint error %.2f mm linear, %.2f mm smoothed", 1e3 * gap_lin,
                1e3 * gap_smooth);
-    CHECK(gap_smooth <= 0.5 * gap_lin,
+    CHECK(gap_smooth <= 0.1 * gap_lin,
           "the gap is bridged no better than linearly (%.2f vs %.2f mm)", 1e3 * gap_smooth,
           1e3 * gap_lin);
     check_note("observed frames: mean joint error %.3f mm per frame, %.3f mm smoothed",
@@ -181,9 +182,14 @@ int main(void) {
 
     /* Bad input: a corner naming a frame outside the run. */
     frame_of[0] = NF;
-    CHECK(poise_ceres_smooth_corners(&b, cams, corners, frame_of, n, NF, 0, NULL, 2.0, 5.0, &o, out,
-                                     NULL, &err) != 0,
+    CHECK(poise_ceres_smooth_corners(&b, cams, corners, frame_of, n, NF, 0, NULL, 2.0, 5.0, 50.0, 2,
+                                     &o, out, NULL, &err) != 0,
           "a corner of frame %d (of %d) was accepted", NF, NF);
     check_note("bad frame index: %s", err.message);
+    frame_of[0] = 0;
+    CHECK(poise_ceres_smooth_corners(&b, cams, corners, frame_of, n, NF, 0, NULL, 2.0, 5.0, -1.0, 2,
+                                     &o, out, NULL, &err) != 0,
+          "a negative gap weight was accepted");
+    check_note("negative gap weight: %s", err.message);
     return check_done();
 }
