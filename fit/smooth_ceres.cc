@@ -1,9 +1,12 @@
 // The clip smoother (fit/poise/fit_ceres.h, poise_ceres_smooth_corners): the
 // poses of a run of frames solved jointly from their tag corners and the
 // second difference between neighbours, the same terms the frame-by-frame
-// tracking solves greedily (each frame against its past only). One pose block
-// per frame; the Hessian is block-banded (a frame meets the two on each side),
-// which Ceres' sparse Cholesky factors in time linear in the run's length.
+// tracking solves greedily (each frame against its past only). Each frame's
+// 48 DOFs are 7 parameter blocks, one per limb chain (FrameGroups), so a
+// corner's Jacobian covers only the chains it hangs from and each smoothness
+// term only its own chain; the Hessian is block-banded (a frame meets the two
+// on each side), which Ceres' sparse Cholesky factors in time linear in the
+// run's length.
 #include <ceres/rotation.h>
 
 #include <memory>
@@ -25,18 +28,140 @@ template <typename T> void frame_rotation(const T *x, const poise_quat &q0, T q[
     ceres::QuaternionProduct(e, c, q);
 }
 
-// w * (x[f-1] - 2 x[f] + x[f+1]) on the root position and the angles; for the
-// root orientation, w * (log(q[f+1] q[f]^-1) - log(q[f] q[f-1]^-1)): the change
-// of the world-frame angular step, which is what the frame-by-frame solve's
-// prediction (the last step repeated) penalises.
-struct SecondDifference3 {
-    SecondDifference3(const poise_quat &a, const poise_quat &b, const poise_quat &c, double w)
+// The parameter blocks of one frame: contiguous ranges of its 48 DOFs, one
+// per chain (poise/body.h orders the DOFs chain by chain). One 48-DOF block
+// made Ceres form every corner's 48 x 48 share of J'J and the second
+// difference's 144 x 144: 45 % of the smoother's time on studio4.
+constexpr int kGroups = 7;
+constexpr int kGroupStart[kGroups + 1] = {
+    POISE_DOF_ROOT_TX,    POISE_DOF_ABDOMEN_X, POISE_DOF_NECK_X,  POISE_DOF_COLLAR_L_Y,
+    POISE_DOF_COLLAR_R_Y, POISE_DOF_HIP_L_X,   POISE_DOF_HIP_R_X, POISE_DOF_COUNT};
+constexpr int group_size(int g) {
+    return kGroupStart[g + 1] - kGroupStart[g];
+}
+constexpr int kRootSize = group_size(0);
+static_assert(kRootSize == 6, "the root group is the root position and rotation");
+
+int group_of_dof(int d) {
+    int g = 0;
+    while (d >= kGroupStart[g + 1])
+        g++;
+    return g;
+}
+
+// The groups whose DOFs move a joint: its ancestors' and its own (the root's
+// always).
+unsigned joint_groups(int joint) {
+    unsigned m = 1u;
+    for (int a = joint; a >= 0; a = poise_joint_parent(a))
+        for (int axis = 0; axis < 3; axis++) {
+            int d = poise_joint_dof(a, axis);
+            if (d >= 0) m |= 1u << group_of_dof(d);
+        }
+    return m;
+}
+
+// One frame's parameters gathered from its group blocks, for the FK cache its
+// corners share. A corner writes only its own groups; the others may hold an
+// earlier evaluation's values, which move no joint the corner hangs from.
+struct FrameState {
+    FkCache cache;
+    double x[POISE_DOF_COUNT];
+};
+
+// CornerCost on a frame's group blocks: the groups its joint hangs from.
+class GroupedCornerCost : public ceres::CostFunction {
+  public:
+    GroupedCornerCost(FrameState *frame, const poise_camera *cam, const poise_ceres_corner &c)
+        : frame_(frame), corner_(&frame->cache, cam, c) {
+        set_num_residuals(2);
+        unsigned m = joint_groups(c.joint);
+        for (int g = 0; g < kGroups; g++)
+            if (m >> g & 1) {
+                group_[ngroups_++] = g;
+                mutable_parameter_block_sizes()->push_back(group_size(g));
+            }
+    }
+    // The blocks to pass to AddResidualBlock, from the frame's parameters x.
+    std::vector<double *> blocks(double *x) const {
+        std::vector<double *> b;
+        for (int i = 0; i < ngroups_; i++)
+            b.push_back(x + kGroupStart[group_[i]]);
+        return b;
+    }
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        bool jac = false;
+        for (int i = 0; i < ngroups_; i++) {
+            int g = group_[i];
+            std::memcpy(frame_->x + kGroupStart[g], p[i], sizeof(double) * group_size(g));
+            jac = jac || (J && J[i]);
+        }
+        const double *x = frame_->x;
+        double J48[2 * POISE_DOF_COUNT], *Jx[1] = {J48};
+        if (!corner_.Evaluate(&x, r, jac ? Jx : nullptr)) return false;
+        if (!jac) return true;
+        for (int i = 0; i < ngroups_; i++) {
+            if (!J[i]) continue;
+            int g = group_[i], n = group_size(g);
+            for (int row = 0; row < 2; row++)
+                std::memcpy(J[i] + row * n, J48 + row * POISE_DOF_COUNT + kGroupStart[g],
+                            sizeof(double) * n);
+        }
+        return true;
+    }
+
+  private:
+    FrameState *frame_;
+    CornerCost corner_;
+    int group_[kGroups];
+    int ngroups_ = 0;
+};
+
+// w * sum_k c_k x_k over consecutive frames' blocks of one group of angles:
+// (1, -2, 1) the second difference, (-1, 3, -3, 1) the third.
+class AngleDifference : public ceres::CostFunction {
+  public:
+    AngleDifference(int size, std::vector<double> c, double w)
+        : size_(size), c_(std::move(c)), w_(w) {
+        set_num_residuals(size);
+        for (size_t k = 0; k < c_.size(); k++)
+            mutable_parameter_block_sizes()->push_back(size);
+    }
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        for (int i = 0; i < size_; i++) {
+            double v = 0;
+            for (size_t k = 0; k < c_.size(); k++)
+                v += c_[k] * p[k][i];
+            r[i] = w_ * v;
+        }
+        if (J)
+            for (size_t k = 0; k < c_.size(); k++) {
+                if (!J[k]) continue;
+                std::memset(J[k], 0, sizeof(double) * size_ * size_);
+                for (int i = 0; i < size_; i++)
+                    J[k][i * size_ + i] = w_ * c_[k];
+            }
+        return true;
+    }
+
+  private:
+    int size_;
+    std::vector<double> c_;
+    double w_;
+};
+
+// The root group's second difference: w * (x[f-1] - 2 x[f] + x[f+1]) on the
+// position; for the orientation, w * (log(q[f+1] q[f]^-1) - log(q[f]
+// q[f-1]^-1)): the change of the world-frame angular step, which is what the
+// frame-by-frame solve's prediction (the last step repeated) penalises.
+struct RootSecondDifference {
+    RootSecondDifference(const poise_quat &a, const poise_quat &b, const poise_quat &c, double w)
         : w_(w) {
         q0_[0] = a, q0_[1] = b, q0_[2] = c;
     }
     template <typename T> bool operator()(const T *a, const T *b, const T *c, T *r) const {
-        for (int i = 0; i < POISE_DOF_COUNT; i++)
-            if (i < 3 || i >= 6) r[i] = T(w_) * (a[i] - T(2) * b[i] + c[i]);
+        for (int i = 0; i < 3; i++)
+            r[i] = T(w_) * (a[i] - T(2) * b[i] + c[i]);
         T qa[4], qb[4], qc[4];
         frame_rotation(a, q0_[0], qa);
         frame_rotation(b, q0_[1], qb);
@@ -55,18 +180,18 @@ struct SecondDifference3 {
     double w_;
 };
 
-// w * (x[f+2] - 3 x[f+1] + 3 x[f] - x[f-1]) on the root position and the
-// angles, and for the root orientation the second difference of its three
-// angular steps: the third difference (jerk) of SecondDifference3's terms.
-struct ThirdDifference4 {
-    ThirdDifference4(const poise_quat *q0, double w) : w_(w) {
+// The root group's third difference (jerk): w * (x[f+2] - 3 x[f+1] + 3 x[f] -
+// x[f-1]) on the position, and the second difference of the orientation's
+// three angular steps.
+struct RootThirdDifference {
+    RootThirdDifference(const poise_quat *q0, double w) : w_(w) {
         for (int i = 0; i < 4; i++)
             q0_[i] = q0[i];
     }
     template <typename T>
     bool operator()(const T *a, const T *b, const T *c, const T *d, T *r) const {
-        for (int i = 0; i < POISE_DOF_COUNT; i++)
-            if (i < 3 || i >= 6) r[i] = T(w_) * (d[i] - T(3) * c[i] + T(3) * b[i] - a[i]);
+        for (int i = 0; i < 3; i++)
+            r[i] = T(w_) * (d[i] - T(3) * c[i] + T(3) * b[i] - a[i]);
         const T *x[4] = {a, b, c, d};
         T q[4][4], step[3][3];
         for (int k = 0; k < 4; k++)
@@ -119,41 +244,53 @@ std::vector<FrameRole> frame_roles(const int *frame_of, int n, int k, int nconst
     return role;
 }
 
-// w * (x - start) on the angles, and on the neck twist the rest prior of the
-// frame-by-frame solve: what holds a direction no corner and no neighbour sees.
-class StartPrior : public ceres::SizedCostFunction<POISE_ANGLE_COUNT, POISE_DOF_COUNT> {
+// w * (x - start) on one group of angles, and on the neck twist the rest
+// prior of the frame-by-frame solve: what holds a direction no corner and no
+// neighbour sees.
+class StartPrior : public ceres::CostFunction {
   public:
-    StartPrior(const double *start, double w, int rest_dof, double rest_w)
-        : w_(w), rest_dof_(rest_dof), rest_w_(rest_w) {
-        std::memcpy(s_, start + 6, sizeof s_);
+    StartPrior(int group, const double *start, double w, int rest_dof, double rest_w)
+        : first_(kGroupStart[group]), size_(group_size(group)), w_(w), rest_dof_(rest_dof),
+          rest_w_(rest_w) {
+        std::memcpy(s_, start + first_, sizeof(double) * size_);
+        set_num_residuals(size_);
+        mutable_parameter_block_sizes()->push_back(size_);
     }
     bool Evaluate(double const *const *p, double *r, double **J) const override {
-        for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-            r[i] = i + 6 == rest_dof_ ? rest_w_ * p[0][6 + i] : w_ * (p[0][6 + i] - s_[i]);
+        for (int i = 0; i < size_; i++)
+            r[i] = first_ + i == rest_dof_ ? rest_w_ * p[0][i] : w_ * (p[0][i] - s_[i]);
         if (J && J[0]) {
-            std::memset(J[0], 0, sizeof(double) * POISE_ANGLE_COUNT * POISE_DOF_COUNT);
-            for (int i = 0; i < POISE_ANGLE_COUNT; i++)
-                J[0][i * POISE_DOF_COUNT + 6 + i] = i + 6 == rest_dof_ ? rest_w_ : w_;
+            std::memset(J[0], 0, sizeof(double) * size_ * size_);
+            for (int i = 0; i < size_; i++)
+                J[0][i * size_ + i] = first_ + i == rest_dof_ ? rest_w_ : w_;
         }
         return true;
     }
 
   private:
-    double s_[POISE_ANGLE_COUNT];
+    double s_[POISE_DOF_COUNT];
+    int first_, size_;
     double w_;
     int rest_dof_;
     double rest_w_;
 };
 
-// Sets frame f's manifold from its fixed DOFs (none: plain; all: constant).
+// Sets the manifolds of frame x's group blocks from its fixed DOFs (a group
+// with none: plain; with all: constant).
 void apply_fixed(ceres::Problem *problem, double *x, const std::vector<int> &fixed) {
-    if (fixed.size() == POISE_DOF_COUNT) {
-        problem->SetParameterBlockConstant(x);
-        return;
+    for (int g = 0; g < kGroups; g++) {
+        std::vector<int> in;
+        for (int d : fixed)
+            if (group_of_dof(d) == g) in.push_back(d - kGroupStart[g]);
+        double *b = x + kGroupStart[g];
+        if (static_cast<int>(in.size()) == group_size(g)) {
+            problem->SetParameterBlockConstant(b);
+            continue;
+        }
+        if (problem->IsParameterBlockConstant(b)) problem->SetParameterBlockVariable(b);
+        problem->SetManifold(b,
+                             in.empty() ? nullptr : new ceres::SubsetManifold(group_size(g), in));
     }
-    if (problem->IsParameterBlockConstant(x)) problem->SetParameterBlockVariable(x);
-    problem->SetManifold(x, fixed.empty() ? nullptr
-                                          : new ceres::SubsetManifold(POISE_DOF_COUNT, fixed));
 }
 
 } // namespace
@@ -172,11 +309,13 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
         return poise_error_set(err, "clip smoother: bad gap weight or reach");
     poise_ceres_options o = poise_ceres::options_or_default(opt);
     std::vector<double> x(static_cast<size_t>(k) * POISE_DOF_COUNT);
-    std::vector<FkCache> cache(static_cast<size_t>(k));
+    std::vector<FrameState> frame(static_cast<size_t>(k));
     auto X = [&](int f) { return &x[static_cast<size_t>(f) * POISE_DOF_COUNT]; };
+    auto Q0 = [&](int f) { return frame[f].cache.q0; };
     for (int f = 0; f < k; f++) {
-        cache[f].body = body;
-        poise_ceres::pose_to_params(poses[f], X(f), &cache[f].q0);
+        frame[f].cache.body = body;
+        poise_ceres::pose_to_params(poses[f], X(f), &frame[f].cache.q0);
+        std::memcpy(frame[f].x, X(f), sizeof frame[f].x);
     }
     ceres::Problem::Options po;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -184,14 +323,15 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
     ceres::Problem problem(po);
     ceres::HuberLoss loss(huber_px);
     for (int f = 0; f < k; f++)
-        problem.AddParameterBlock(X(f), POISE_DOF_COUNT);
+        for (int g = 0; g < kGroups; g++)
+            problem.AddParameterBlock(X(f) + kGroupStart[g], group_size(g));
     for (int i = 0; i < n; i++) {
         int f = frame_of[i];
         if (f < 0 || f >= k) return poise_error_set(err, "clip smoother: bad frame index");
         if (!std::isfinite(corners[i].px[0]) || !std::isfinite(corners[i].px[1]))
             return poise_error_set(err, "clip smoother: corner %d is not finite", i);
-        problem.AddResidualBlock(new CornerCost(&cache[f], &cameras[corners[i].camera], corners[i]),
-                                 huber_px > 0 ? &loss : nullptr, X(f));
+        auto *cost = new GroupedCornerCost(&frame[f], &cameras[corners[i].camera], corners[i]);
+        problem.AddResidualBlock(cost, huber_px > 0 ? &loss : nullptr, cost->blocks(X(f)));
     }
     // Gaps: the third difference over every window that reaches into one
     // (gap_jerk > 0). Their observed edges (gap_reach frames each side) drop
@@ -200,32 +340,47 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
     std::vector<FrameRole> role = gap_jerk > 0 ? frame_roles(frame_of, n, k, nconst, gap_reach)
                                                : std::vector<FrameRole>(k, kObserved);
     auto bridging = [&](int f) { return role[f] != kObserved; };
-    for (int f = 1; f + 2 < k; f++) {
-        if (!(role[f] == kGap || role[f + 1] == kGap || (bridging(f) && bridging(f + 1)))) continue;
-        const poise_quat q0[4] = {cache[f - 1].q0, cache[f].q0, cache[f + 1].q0, cache[f + 2].q0};
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<ThirdDifference4, POISE_DOF_COUNT, POISE_DOF_COUNT,
-                                            POISE_DOF_COUNT, POISE_DOF_COUNT, POISE_DOF_COUNT>(
-                new ThirdDifference4(q0, gap_jerk)),
-            nullptr, X(f - 1), X(f), X(f + 1), X(f + 2));
-    }
-    for (int f = 1; f + 1 < k; f++) {
-        if (role[f] == kGapEdge) continue;
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<SecondDifference3, POISE_DOF_COUNT, POISE_DOF_COUNT,
-                                            POISE_DOF_COUNT, POISE_DOF_COUNT>(
-                new SecondDifference3(cache[f - 1].q0, cache[f].q0, cache[f + 1].q0, smooth)),
-            nullptr, X(f - 1), X(f), X(f + 1));
-    }
+    // Per group: the root's through autodiff (its orientation), the angles'
+    // linear.
+    auto add_difference = [&](int f0, int nf, double w) {
+        const bool third = nf == 4;
+        const std::vector<double> c =
+            third ? std::vector<double>{-1, 3, -3, 1} : std::vector<double>{1, -2, 1};
+        ceres::CostFunction *root;
+        if (third) {
+            const poise_quat q0[4] = {Q0(f0), Q0(f0 + 1), Q0(f0 + 2), Q0(f0 + 3)};
+            root = new ceres::AutoDiffCostFunction<RootThirdDifference, kRootSize, kRootSize,
+                                                   kRootSize, kRootSize, kRootSize>(
+                new RootThirdDifference(q0, w));
+        } else {
+            root = new ceres::AutoDiffCostFunction<RootSecondDifference, kRootSize, kRootSize,
+                                                   kRootSize, kRootSize>(
+                new RootSecondDifference(Q0(f0), Q0(f0 + 1), Q0(f0 + 2), w));
+        }
+        for (int g = 0; g < kGroups; g++) {
+            std::vector<double *> b;
+            for (int i = 0; i < nf; i++)
+                b.push_back(X(f0 + i) + kGroupStart[g]);
+            problem.AddResidualBlock(g == 0 ? root : new AngleDifference(group_size(g), c, w),
+                                     nullptr, b);
+        }
+    };
+    for (int f = 1; f + 2 < k; f++)
+        if (role[f] == kGap || role[f + 1] == kGap || (bridging(f) && bridging(f + 1)))
+            add_difference(f - 1, 4, gap_jerk);
+    for (int f = 1; f + 1 < k; f++)
+        if (role[f] != kGapEdge) add_difference(f - 1, 3, smooth);
     // The damping of the frame-by-frame solve, per metre at ~1000 px per metre.
     // Not in a gap: its neighbours hold it, and the damping would pull it to
     // the linear interpolation it starts from.
     const double prior_w = o.damping * 1000.0;
     for (int f = nconst; f < k; f++)
         if (role[f] != kGap)
-            problem.AddResidualBlock(
-                new StartPrior(X(f), prior_w, o.hold_neck_twist ? POISE_DOF_NECK_Y : -1, 20.0),
-                nullptr, X(f));
+            for (int g = 1; g < kGroups; g++)
+                problem.AddResidualBlock(new StartPrior(g, X(f), prior_w,
+                                                        o.hold_neck_twist ? POISE_DOF_NECK_Y : -1,
+                                                        20.0),
+                                         nullptr, X(f) + kGroupStart[g]);
     // Fixed DOFs per frame: the caller's hold, then the limits' active set (an
     // angle that leaves its range is clamped and held; one the data pull back
     // inside is released), as poise_ceres_solve_pose_with_limits does per frame.
@@ -283,7 +438,8 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
         ceres::Problem::EvaluateOptions eo;
         for (int f = nconst; f < k; f++) {
             apply_fixed(&problem, X(f), std::vector<int>());
-            eo.parameter_blocks.push_back(X(f));
+            for (int g = 0; g < kGroups; g++)
+                eo.parameter_blocks.push_back(X(f) + kGroupStart[g]);
         }
         double cost;
         std::vector<double> g;
@@ -302,7 +458,7 @@ extern "C" int poise_ceres_smooth_corners(const poise_body *body, const poise_ca
             poise_dof_limits(d, &lo, &hi);
             X(f)[d] = std::min(hi, std::max(lo, X(f)[d]));
         }
-        params_to_pose(X(f), cache[f].q0, &poses[f]);
+        params_to_pose(X(f), Q0(f), &poses[f]);
     }
     poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
     if (summary) summary->iterations = iterations;
