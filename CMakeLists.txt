@@ -18,6 +18,10 @@ option(POISE_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
 set(POISE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Third-party test data (../shared/data); never copied into the project")
 
+# Position-independent code throughout: poise_core is linked into the media
+# module (capture/CMakeLists.txt) as well as into the programs.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 add_compile_options(-Wall -Wextra)
 if(POISE_WERROR)
   add_compile_options(-Werror)

@@ -1,5 +1,5 @@
-// The OpenCV bridge: image decode/encode behind capture/poise/image.h.
-// C++ appears here and nowhere else in capture/ (DESIGN.md).
+// The OpenCV bridge: image decode/encode behind capture/poise/image.h. Part of
+// the media module (capture/media_loader.c), loaded on first use.
 #include "poise/image.h"
 
 #include <cerrno>
@@ -65,13 +65,4 @@ extern "C" int poise_image_save_rgb(const char *path, int width, int height, int
         return poise_error_set(err, "%s: cannot encode image: %s", path, e.what());
     }
     return poise_atomic_write(path, buf.data(), buf.size(), err);
-}
-
-extern "C" void poise_image_free(poise_image *img) {
-    std::free(img->data);
-    std::memset(img, 0, sizeof *img);
-}
-
-extern "C" const char *poise_opencv_version(void) {
-    return CV_VERSION;
 }

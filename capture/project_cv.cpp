@@ -1,6 +1,8 @@
 // cv::projectPoints behind capture/poise/project_cv.h (the reference for test_camera).
 #include "poise/project_cv.h"
 
+#include "poise/image.h"
+
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -27,4 +29,10 @@ extern "C" int poise_cv_project_points(const poise_camera *cam, const poise_vec3
         return poise_error_set(err, "cv::projectPoints: %s", e.what());
     }
     return 0;
+}
+
+// Here, not with the image codecs: the version is asked for without loading
+// the media module (capture/media_loader.c).
+extern "C" const char *poise_opencv_version(void) {
+    return CV_VERSION;
 }
