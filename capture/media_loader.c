@@ -8,8 +8,8 @@
  *
  * Where the module is looked for, first found wins:
  *   $POISE_MEDIA_MODULE (a path; then nothing else is tried),
- *   DIR/../lib/poise_media.so for the running program's directory DIR (every
- *   program of the build sits one level below it, as the module's lib/ does),
+ *   DIR/../lib/poise_media.so for the running program's directory DIR (the
+ *   build's tools/, tests/ and bench/ sit beside its lib/),
  *   the path the build wrote it to (POISE_MEDIA_MODULE_BUILT). */
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
@@ -70,8 +70,11 @@ static int media_loaded;
 static char media_error[1024];
 static pthread_once_t media_once = PTHREAD_ONCE_INIT;
 
+static char media_path[4200]; /* the module opened */
+
 static void *open_module(const char *path, char *tried, size_t size) {
     void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (h && snprintf(media_path, sizeof media_path, "%s", path) < 0) media_path[0] = 0;
     if (!h) {
         const char *why = dlerror();
         size_t used = strlen(tried);
@@ -108,7 +111,8 @@ static void load_media(void) {
     }
 #define MEDIA_RESOLVE(ret, name, params, args)                                                     \
     if (!(*(void **)&media.name = dlsym(h, #name))) {                                              \
-        snprintf(media_error, sizeof media_error, "%s lacks %s", POISE_MEDIA_NAME, #name);         \
+        if (snprintf(media_error, sizeof media_error, "%s lacks %s", media_path, #name) < 0)       \
+            media_error[0] = 0;                                                                    \
         return;                                                                                    \
     }
     MEDIA_FUNCTIONS(MEDIA_RESOLVE)
@@ -120,10 +124,9 @@ static void load_media(void) {
 static int media_ready(poise_error *err) {
     pthread_once(&media_once, load_media);
     if (media_loaded) return 1;
-    poise_error_set(err,
-                    "cannot load the video and image codecs (%s): %s; set POISE_MEDIA_MODULE to "
-                    "its path",
-                    POISE_MEDIA_NAME, media_error);
+    const char *env = getenv("POISE_MEDIA_MODULE");
+    poise_error_set(err, "cannot load the video and image codecs (%s): %s%s", POISE_MEDIA_NAME,
+                    media_error, env && *env ? "" : "; set POISE_MEDIA_MODULE to its path");
     return 0;
 }
 
@@ -194,10 +197,4 @@ int track_mjpg_read_gray(track_mjpg_reader *r, poise_image *frame, poise_error *
 }
 void track_mjpg_close(track_mjpg_reader *r) {
     if (r && media_ready(NULL)) media.track_mjpg_close(r);
-}
-
-/* Not in the module: an image is a plain malloc'd buffer, whoever filled it. */
-void poise_image_free(poise_image *img) {
-    free(img->data);
-    memset(img, 0, sizeof *img);
 }

@@ -136,7 +136,9 @@ inline void chain_projection(const double Jp[6], const double *Jw, int cols, dou
 }
 
 // FK of the last parameter vector seen, shared by the per-corner residual blocks
-// of one pose block: FK runs once per evaluation, not per corner. Keyed on the
+// of one pose block: FK runs once per evaluation, not per corner (in the clip
+// smoother, whose corners each write their own chains' blocks, once per chain
+// that changed: at most 7 times a frame). Keyed on the
 // parameter values, so any evaluation order is right; not locked: the solver
 // must run on one thread (num_threads = 1, which every solve here uses).
 struct FkCache {

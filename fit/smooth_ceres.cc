@@ -2,7 +2,7 @@
 // poses of a run of frames solved jointly from their tag corners and the
 // second difference between neighbours, the same terms the frame-by-frame
 // tracking solves greedily (each frame against its past only). Each frame's
-// 48 DOFs are 7 parameter blocks, one per limb chain (FrameGroups), so a
+// 48 DOFs are 7 parameter blocks, one per limb chain (kGroupStart), so a
 // corner's Jacobian covers only the chains it hangs from and each smoothness
 // term only its own chain; the Hessian is block-banded (a frame meets the two
 // on each side), which Ceres' sparse Cholesky factors in time linear in the
@@ -234,10 +234,12 @@ std::vector<FrameRole> frame_roles(const int *frame_of, int n, int k, int nconst
         if (f > 0 && end < k) {
             for (int g = f; g < end; g++)
                 role[g] = kGap;
+            // Edges are observed (or held) frames only: between two gaps
+            // closer than reach, the frames between them.
             for (int g = std::max(0, f - reach); g < f; g++)
-                role[g] = kGapEdge;
+                if (known(g)) role[g] = kGapEdge;
             for (int g = end; g < std::min(k, end + reach); g++)
-                role[g] = kGapEdge;
+                if (known(g)) role[g] = kGapEdge;
         }
         f = end;
     }

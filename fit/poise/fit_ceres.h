@@ -173,11 +173,14 @@ int poise_ceres_fit_corners(const poise_body *body, const struct poise_camera *c
  * start and, with opt->hold_neck_twist, that solve's neck-twist rest prior.
  * A gap (frames without a corner, with a frame that has corners or is held on
  * each side within the run) is bridged by minimum jerk when gap_jerk > 0:
- * gap_jerk^2 |x[f+2] - 3 x[f+1] + 3 x[f] - x[f-1]|^2 over every window that
- * reaches into it, the gap's frames without the damping, and the gap_reach
- * observed frames each side without the second difference (so the motion's
- * accelerations there come from the data). gap_jerk 0: a gap is bridged by
- * the second difference and the damping like any frame.
+ * gap_jerk^2 |x[f+2] - 3 x[f+1] + 3 x[f] - x[f-1]|^2 over every window whose
+ * middle frames f, f+1 hold a gap frame or are both gap or edge frames (with
+ * gap_reach >= 2: every window that reaches into the gap), the gap's frames
+ * without the damping and the neck-twist rest prior (their neighbours hold
+ * them), and the gap_reach observed frames each side (its edges) without the
+ * second difference (so the motion's accelerations there come from the
+ * data). gap_jerk 0: a gap is bridged by the second difference and the
+ * damping like any frame.
  * The first nconst frames are held as given (the end of the previous run, so
  * that runs join smoothly). hold (k x 48 flags, may be NULL): DOFs held at
  * their start (angles of a joint no tag of whose subtree is seen from there on

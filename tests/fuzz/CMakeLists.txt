@@ -61,14 +61,14 @@ add_custom_target(fuzz_json_seeds
   COMMENT "Seeds for the JSON and canonical-BVH fuzzers from the source tree")
 
 # ---- capture: track CSV and board JSON readers ----
-# tracks.c and board.c (+ tags.c for the family tables, image_cv.cpp for the page
-# image; apriltag and OpenCV are linked uninstrumented) compiled here with coverage. Seeds: tests/fuzz/regressions/<name>/
-# plus the tree's boards (make_capture_seeds.sh).
+# tracks.c and board.c (+ tags.c for the family tables, image.c for freeing the
+# page image; apriltag is linked uninstrumented) compiled here with coverage.
+# Seeds: tests/fuzz/regressions/<name>/ plus the tree's boards
+# (make_capture_seeds.sh).
 add_executable(fuzz_tracks fuzz_tracks.c ${CMAKE_SOURCE_DIR}/capture/tracks.c)
 add_executable(fuzz_board fuzz_board.c ${CMAKE_SOURCE_DIR}/capture/board.c
-               ${CMAKE_SOURCE_DIR}/capture/tags.c ${CMAKE_SOURCE_DIR}/capture/image_cv.cpp)
-target_link_libraries(fuzz_board PRIVATE apriltag::apriltag apriltag::apriltag-utils
-                      ${OpenCV_LIBS})
+               ${CMAKE_SOURCE_DIR}/capture/tags.c ${CMAKE_SOURCE_DIR}/capture/image.c)
+target_link_libraries(fuzz_board PRIVATE apriltag::apriltag apriltag::apriltag-utils)
 foreach(name tracks board)
   target_compile_options(fuzz_${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
                          -fno-sanitize-recover=undefined)
