@@ -26,43 +26,40 @@
 #define POISE_MEDIA_NAME "poise_media.so"
 
 /* The module's entry points: the same names and signatures as the headers'
- * (X(return type, name, parameters, arguments)). */
+ * (X(return type, name, parameters)); the forwarding functions below are
+ * written out, as their checks differ. */
 #define MEDIA_FUNCTIONS(X)                                                                         \
-    X(int, poise_image_load_gray, (const char *path, poise_image *img, poise_error *err),          \
-      (path, img, err))                                                                            \
-    X(int, poise_image_save_gray, (const char *path, const poise_image *img, poise_error *err),    \
-      (path, img, err))                                                                            \
-    X(int, poise_image_save_rgb,                                                                   \
-      (const char *path, int width, int height, int stride, const uint8_t *rgb, poise_error *err), \
-      (path, width, height, stride, rgb, err))                                                     \
+    X(int, poise_image_load_gray, (const char *, poise_image *, poise_error *))                    \
+    X(int, poise_image_save_gray, (const char *, const poise_image *, poise_error *))              \
+    X(int, poise_image_save_rgb, (const char *, int, int, int, const uint8_t *, poise_error *))    \
     X(int, poise_video_writer_open,                                                                \
-      (const char *path, int width, int height, double fps, int quality, poise_video_writer **out, \
-       poise_error *err),                                                                          \
-      (path, width, height, fps, quality, out, err))                                               \
+      (const char *, int, int, double, int, poise_video_writer **, poise_error *))                 \
     X(int, poise_video_writer_write_gray,                                                          \
-      (poise_video_writer * w, const poise_image *frame, poise_error *err), (w, frame, err))       \
+      (poise_video_writer *, const poise_image *, poise_error *))                                  \
     X(int, poise_video_writer_write_rgb,                                                           \
-      (poise_video_writer * w, const uint8_t *rgb, int stride, poise_error *err),                  \
-      (w, rgb, stride, err))                                                                       \
-    X(int, poise_video_writer_close, (poise_video_writer * w, poise_error * err), (w, err))        \
-    X(void, poise_video_writer_abort, (poise_video_writer * w), (w))                               \
-    X(int, poise_video_reader_open,                                                                \
-      (const char *path, poise_video_reader **out, poise_error *err), (path, out, err))            \
-    X(int, poise_video_reader_width, (const poise_video_reader *r), (r))                           \
-    X(int, poise_video_reader_height, (const poise_video_reader *r), (r))                          \
-    X(double, poise_video_reader_fps, (const poise_video_reader *r), (r))                          \
-    X(int, poise_video_reader_frame_count, (const poise_video_reader *r), (r))                     \
-    X(int, poise_video_reader_read_gray,                                                           \
-      (poise_video_reader * r, poise_image * frame, poise_error * err), (r, frame, err))           \
-    X(void, poise_video_reader_close, (poise_video_reader * r), (r))                               \
-    X(int, track_mjpg_open, (const char *path, track_mjpg_reader **out, poise_error *err),         \
-      (path, out, err))                                                                            \
-    X(int, track_mjpg_read_gray, (track_mjpg_reader * r, poise_image * frame, poise_error * err),  \
-      (r, frame, err))                                                                             \
-    X(void, track_mjpg_close, (track_mjpg_reader * r), (r))
+      (poise_video_writer *, const uint8_t *, int, poise_error *))                                 \
+    X(int, poise_video_writer_close, (poise_video_writer *, poise_error *))                        \
+    X(void, poise_video_writer_abort, (poise_video_writer *))                                      \
+    X(int, poise_video_reader_open, (const char *, poise_video_reader **, poise_error *))          \
+    X(int, poise_video_reader_width, (const poise_video_reader *))                                 \
+    X(int, poise_video_reader_height, (const poise_video_reader *))                                \
+    X(double, poise_video_reader_fps, (const poise_video_reader *))                                \
+    X(int, poise_video_reader_frame_count, (const poise_video_reader *))                           \
+    X(int, poise_video_reader_read_gray, (poise_video_reader *, poise_image *, poise_error *))     \
+    X(void, poise_video_reader_close, (poise_video_reader *))                                      \
+    X(int, track_mjpg_open, (const char *, track_mjpg_reader **, poise_error *))                   \
+    X(int, track_mjpg_read_gray, (track_mjpg_reader *, poise_image *, poise_error *))              \
+    X(void, track_mjpg_close, (track_mjpg_reader *))
+
+/* The table agrees with the headers, or the build stops. */
+#define MEDIA_CHECK(ret, name, params)                                                             \
+    _Static_assert(_Generic(&name, ret(*) params : 1, default : 0),                                \
+                   #name " differs from its header");
+MEDIA_FUNCTIONS(MEDIA_CHECK)
+#undef MEDIA_CHECK
 
 static struct {
-#define MEDIA_POINTER(ret, name, params, args) ret(*name) params;
+#define MEDIA_POINTER(ret, name, params) ret(*name) params;
     MEDIA_FUNCTIONS(MEDIA_POINTER)
 #undef MEDIA_POINTER
 } media;
@@ -109,7 +106,7 @@ static void load_media(void) {
         memcpy(media_error, tried, sizeof media_error);
         return;
     }
-#define MEDIA_RESOLVE(ret, name, params, args)                                                     \
+#define MEDIA_RESOLVE(ret, name, params)                                                           \
     if (!(*(void **)&media.name = dlsym(h, #name))) {                                              \
         if (snprintf(media_error, sizeof media_error, "%s lacks %s", media_path, #name) < 0)       \
             media_error[0] = 0;                                                                    \
