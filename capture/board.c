@@ -9,6 +9,7 @@
 
 #include "poise/atomic_file.h"
 #include "poise/tags.h"
+#include "poise/text_file.h"
 
 #define MAX_PAGE_PX 20000
 
@@ -178,34 +179,10 @@ done:
 
 int poise_board_load(const char *path, poise_board *b, poise_error *err) {
     memset(b, 0, sizeof *b);
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return poise_error_set(err, "%s: cannot open board file", path);
-    char *text = NULL;
-    size_t n = 0, cap = 0;
-    int rc = 0;
-    for (;;) {
-        if (n + 4096 + 1 > cap) {
-            cap = cap ? 2 * cap : 8192;
-            if (cap > (1u << 24)) {
-                rc = poise_error_set(err, "%s: too large for a board file", path);
-                break;
-            }
-            char *p = realloc(text, cap);
-            if (!p) {
-                rc = poise_error_set(err, "%s: out of memory", path);
-                break;
-            }
-            text = p;
-        }
-        size_t got = fread(text + n, 1, 4096, fp);
-        n += got;
-        if (got < 4096) break;
-    }
-    fclose(fp);
-    if (!rc) {
-        text[n] = '\0';
-        rc = poise_board_parse(text, path, b, err);
-    }
+    char *text;
+    size_t n;
+    if (poise_text_file_read(path, (size_t)1 << 24, &text, &n, err)) return -1;
+    int rc = poise_board_parse(text, path, b, err);
     free(text);
     return rc;
 }

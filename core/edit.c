@@ -9,6 +9,7 @@
 
 #include "poise/json_loc.h"
 #include "poise/rigmap.h"
+#include "poise/text_file.h"
 #include "poise/torso.h"
 
 typedef struct parser {
@@ -386,26 +387,9 @@ int poise_edit_parse(const char *text, size_t len, const char *name, const poise
 
 int poise_edit_load(const char *path, const poise_edit_context *ctx, poise_edit *edit,
                     poise_error *err) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return poise_error_set(err, "%s: cannot open the edit file", path);
-    char *buf = NULL;
-    size_t len = 0, cap = 0;
-    for (;;) {
-        if (len + 4096 > cap) {
-            cap = cap ? cap * 2 : 8192;
-            char *nb = realloc(buf, cap);
-            if (!nb) {
-                free(buf);
-                fclose(f);
-                return poise_error_set(err, "%s: out of memory", path);
-            }
-            buf = nb;
-        }
-        size_t got = fread(buf + len, 1, cap - len, f);
-        len += got;
-        if (got == 0) break;
-    }
-    fclose(f);
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, 0, &buf, &len, err)) return -1;
     int status = poise_edit_parse(buf, len, path, ctx, edit, err);
     free(buf);
     return status;

@@ -2,8 +2,8 @@
 /* JSON with positions: jansson parses, a second pass over the same (valid) text
  * records where every member and element starts. */
 #include "poise/json_loc.h"
+#include "poise/text_file.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -154,31 +154,9 @@ int poise_jdoc_parse(const char *text, size_t len, const char *name, poise_jdoc 
 
 int poise_jdoc_load(const char *path, poise_jdoc *doc, poise_error *err) {
     memset(doc, 0, sizeof *doc);
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return poise_error_set(err, "%s: cannot read: %s", path, strerror(errno));
-    char *buf = NULL;
-    size_t len = 0, cap = 0;
-    for (;;) {
-        if (len + 65536 > cap) {
-            cap = cap ? 2 * cap : 65536;
-            char *nb = realloc(buf, cap);
-            if (!nb) {
-                free(buf);
-                fclose(fp);
-                return poise_error_set(err, "%s: out of memory", path);
-            }
-            buf = nb;
-        }
-        size_t got = fread(buf + len, 1, cap - len, fp);
-        len += got;
-        if (got == 0) break;
-    }
-    int bad = ferror(fp);
-    fclose(fp);
-    if (bad) {
-        free(buf);
-        return poise_error_set(err, "%s: read error", path);
-    }
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, 0, &buf, &len, err)) return -1;
     int rc = poise_jdoc_parse(buf, len, path, doc, err);
     free(buf);
     return rc;

@@ -1,6 +1,5 @@
 /* Rig-map files (JSON, jansson): a starting map ("base") plus overrides ("map").
  * Schema and example: docs/rig-maps.md, data-synthetic/maps/. */
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,6 +7,7 @@
 #include <jansson.h>
 
 #include "poise/rigmap.h"
+#include "poise/text_file.h"
 #include "rigmap_internal.h"
 
 /* Source joint for a name from a map file: the exact name first, then the same
@@ -141,32 +141,9 @@ done:
 
 int poise_rigmap_load(const char *path, const poise_clip *clip, poise_rigmap *map,
                       poise_error *err) {
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return poise_error_set(err, "%s: cannot open: %s", path, strerror(errno));
-    size_t cap = 4096, len = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (len == cap) {
-            char *bigger = realloc(buf, cap * 2);
-            if (!bigger) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = bigger;
-            cap *= 2;
-        }
-        size_t got = fread(buf + len, 1, cap - len, fp);
-        len += got;
-        if (got == 0) break;
-    }
-    int read_error = ferror(fp);
-    fclose(fp);
-    if (!buf) return poise_error_set(err, "%s: out of memory", path);
-    if (read_error) {
-        free(buf);
-        return poise_error_set(err, "%s: read error", path);
-    }
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, 0, &buf, &len, err)) return -1;
     int rc = poise_rigmap_parse(buf, len, path, clip, map, err);
     free(buf);
     return rc;

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "poise/shape_set.h"
+#include "poise/text_file.h"
 
 /* jansson keeps no positions for values, so semantic errors locate the key's
  * text: the first occurrence of "key" after the first occurrence of "after"
@@ -351,34 +352,9 @@ int poise_shape_set_parse(const char *text, const char *name, poise_shape_set *s
 }
 
 int poise_shape_set_load(const char *path, poise_shape_set *set, poise_error *err) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return poise_error_set(err, "%s: cannot open the shape set file", path);
-    size_t cap = 1 << 16, len = 0;
-    char *buf = malloc(cap);
-    for (;;) {
-        if (!buf) {
-            fclose(f);
-            return poise_error_set(err, "%s: out of memory", path);
-        }
-        len += fread(buf + len, 1, cap - len - 1, f);
-        if (len < cap - 1 || feof(f)) break;
-        cap *= 2;
-        char *nb = realloc(buf, cap);
-        if (!nb) free(buf);
-        buf = nb;
-        if (cap > (64u << 20)) {
-            free(buf);
-            fclose(f);
-            return poise_error_set(err, "%s: file too large for a shape set", path);
-        }
-    }
-    int bad = ferror(f);
-    fclose(f);
-    if (bad) {
-        free(buf);
-        return poise_error_set(err, "%s: read error", path);
-    }
-    buf[len] = 0;
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, (size_t)64 << 20, &buf, &len, err)) return -1;
     int rc = poise_shape_set_parse(buf, path, set, err);
     free(buf);
     return rc;

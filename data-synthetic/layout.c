@@ -9,6 +9,7 @@
 
 #include "poise/json_loc.h"
 #include "poise/atomic_file.h"
+#include "poise/text_file.h"
 #include "render.h"
 #include "rng.h"
 
@@ -209,19 +210,10 @@ fail:
 
 int poise_layout_load(const char *path, poise_layout *layout, poise_error *err) {
     memset(layout, 0, sizeof *layout);
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return poise_error_set(err, "%s: cannot read", path);
-    fseek(fp, 0, SEEK_END);
-    long n = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    size_t got = buf ? fread(buf, 1, (size_t)n, fp) : 0;
-    fclose(fp);
-    if (!buf || got != (size_t)n) {
-        free(buf);
-        return poise_error_set(err, "%s: read error", path);
-    }
-    int rc = poise_layout_parse(buf, got, path, layout, err);
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, 0, &buf, &len, err)) return -1;
+    int rc = poise_layout_parse(buf, len, path, layout, err);
     free(buf);
     return rc;
 }

@@ -9,6 +9,7 @@
 
 #include "canonical_motion.h"
 #include "poise/json_loc.h"
+#include "poise/text_file.h"
 
 static const char *const scene_keys[] = {"name",   "seed",        "fps",  "frames",
                                          "body",   "motion",      "tags", "cameras",
@@ -363,24 +364,9 @@ fail:
 
 int poise_scene_load(const char *path, poise_scene *s, poise_error *err) {
     memset(s, 0, sizeof *s);
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return poise_error_set(err, "%s: cannot read the scene file", path);
-    char *buf = NULL;
-    size_t len = 0, cap = 0, got;
-    do {
-        if (len + 4096 > cap) {
-            char *nb = realloc(buf, cap = cap * 2 + 8192);
-            if (!nb) {
-                free(buf);
-                fclose(fp);
-                return poise_error_set(err, "%s: out of memory", path);
-            }
-            buf = nb;
-        }
-        got = fread(buf + len, 1, cap - len, fp);
-        len += got;
-    } while (got > 0);
-    fclose(fp);
+    char *buf;
+    size_t len;
+    if (poise_text_file_read(path, 0, &buf, &len, err)) return -1;
     int rc = poise_scene_parse(buf, len, path, s, err);
     free(buf);
     return rc;
