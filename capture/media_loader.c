@@ -110,6 +110,7 @@ static void load_media(void) {
     if (!(*(void **)&media.name = dlsym(h, #name))) {                                              \
         if (snprintf(media_error, sizeof media_error, "%s lacks %s", media_path, #name) < 0)       \
             media_error[0] = 0;                                                                    \
+        dlclose(h); /* a module from another build: nothing of it is used */                       \
         return;                                                                                    \
     }
     MEDIA_FUNCTIONS(MEDIA_RESOLVE)
