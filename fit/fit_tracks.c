@@ -491,7 +491,12 @@ static long bridge_unseen_joints(tracks_fit *T, poise_pose *poses, const unsigne
 
 /* ---- the clip smoother ---- */
 
-enum { SMOOTH_RUN = 120, SMOOTH_STEP = 100, SMOOTH_SEAM = 60 };
+/* SMOOTH_SEAM frames each side of the halves' seam are smoothed again. Its
+ * length hardly matters: against one chain over the whole clip the joints
+ * differed by at most 2.2 mm with 60 each side and 0.7 mm with 20 (studio4 at
+ * 10 frames/s, 30 % dropped, saved subject; the rest is where the runs start,
+ * not the seam), and a clip of 236 frames smooths 10 % faster with 20. */
+enum { SMOOTH_RUN = 120, SMOOTH_STEP = 100, SMOOTH_SEAM = 20 };
 
 /* One chain of runs: its scratch buffers, and the clip's frames it smooths. */
 typedef struct smooth_chain {
