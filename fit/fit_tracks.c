@@ -64,6 +64,7 @@ typedef struct tracks_fit {
     poise_ceres_corner *corners2; /* the same for the second half's tracking */
     int neutral_used;             /* neutral-stance frames in the last calibration */
     int pass;                     /* calibration pass, 0-based */
+    double track_tolerance;       /* function_tolerance of the warm per-frame solves */
     int hold_neck_twist;          /* no layout tag on the neck: poise_ceres_options */
 } tracks_fit;
 
@@ -244,7 +245,7 @@ static int solve_frame(tracks_fit *T, poise_ceres_corner *buf, int f, const pois
     o.max_iterations = cold ? 100 : T->opt->max_iterations;
     o.cold_start = cold;
     o.hold_neck_twist = T->hold_neck_twist;
-    o.function_tolerance = 1e-7;
+    o.function_tolerance = cold ? 1e-7 : T->track_tolerance;
     poise_ceres_summary s;
     if (poise_ceres_fit_corners(&T->body, T->cams, buf, n, T->opt->huber_px, prev1, prev2,
                                 smoothness_weight(T), &o, pose, held, &s, err))
@@ -1057,6 +1058,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
     memset(&T, 0, sizeof T);
     T.det = det, T.cams = cameras, T.ncam = ncameras, T.ntags = ntags, T.nframes = nframes;
     T.opt = &opt;
+    T.track_tolerance = 1e-7;
     T.nominal = tags;
     T.tags = malloc(sizeof *T.tags * (size_t)(ntags > 0 ? ntags : 1));
     T.det_tag = malloc(sizeof *T.det_tag * (size_t)(ndet > 0 ? ndet : 1));
@@ -1131,6 +1133,14 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
         iters = 0;
     }
     stage(&meter, "tracking");
+    /* The clip smoother solves every frame again, jointly: the last pass only
+     * has to bring each frame into its basin. Stopping its solves once a step
+     * gains under 0.01 % (1e-7 before): studio4 with a saved subject 0.78 ->
+     * 0.73 s at 10 frames/s, 2.41 -> 2.28 s on the test's dropped take at 30;
+     * MPJPE unchanged to the printed digit on those six takes, mono and the
+     * bench, hard 65.25 -> 65.23 mm. The calibration passes keep 1e-7: the
+     * poses they hand the calibration decide its basin. */
+    if (smoothing) T.track_tolerance = 1e-4;
     if (track_pass(&T, poses, flagged, calibrating, &iters, err)) goto done;
     res->bridged_joint_frames = bridge_unseen_joints(&T, poses, flagged);
     if (res->bridged_joint_frames < 0) {
