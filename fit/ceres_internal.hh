@@ -1,5 +1,6 @@
 // Helpers shared by the Ceres bridge translation units (fit/*_ceres.cc) only:
-// never included from C. Root parametrisation, silencing, option translation.
+// never included from C. Root parametrisation, silencing, option translation,
+// the shared corner cost and FK cache, the neck-twist rest prior.
 #ifndef POISE_FIT_CERES_INTERNAL_HH
 #define POISE_FIT_CERES_INTERNAL_HH
 
@@ -199,6 +200,37 @@ inline void fill_summary(const ceres::Solver::Summary &s, double dt, poise_ceres
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The one split of a rotation no tag can see: twist of the neck against twist of
+// the head (the head joint sits on the neck's twist axis), so when no tag of
+// the layout rides on the neck segment (opt->hold_neck_twist) any share of the
+// head's axial turn can sit in either. It is then held at rest and the head
+// takes the turn, as the atlanto-axial joint (C1-C2)
+// carries most of the head's axial rotation. 20 px per radian: 0.35 px for 1
+// degree, nothing against any angle the corners do see; without it the share
+// wandered to +-42 degrees on studio4 (and angle RMS with it).
+constexpr int kRestDof = POISE_DOF_NECK_Y;
+constexpr double kRestWeightPx = 20.0;
+class RestPrior : public ceres::SizedCostFunction<1, POISE_DOF_COUNT> {
+  public:
+    bool Evaluate(double const *const *p, double *r, double **J) const override {
+        r[0] = kRestWeightPx * p[0][kRestDof];
+        if (J && J[0]) {
+            std::memset(J[0], 0, sizeof(double) * POISE_DOF_COUNT);
+            J[0][kRestDof] = kRestWeightPx;
+        }
+        return true;
+    }
+};
+
+// The rotation vector of a unit quaternion (the shorter way round).
+inline poise_vec3 quat_log(poise_quat q) {
+    if (q.w < 0) q = poise_quat{-q.w, -q.x, -q.y, -q.z};
+    double s = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+    if (s < 1e-12) return poise_vec3{2 * q.x, 2 * q.y, 2 * q.z};
+    double a = 2 * std::atan2(s, q.w);
+    return poise_vec3{q.x / s * a, q.y / s * a, q.z / s * a};
 }
 
 } // namespace poise_ceres
