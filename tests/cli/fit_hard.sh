@@ -12,8 +12,9 @@
 # is printed and bounded at 80 mm (measured 64.5): the issue's 15 mm is NOT met
 # here; the wrist tags are 6-8 px wide (under one pixel a code cell) and never
 # decode, so the hands and wrists carry most of the error (docs/tracking.md).
-# At the scene's own 30 frames/s the whole clip fits to 13.5 mm
-# (bench/fit_tracks_hard.sh; its ~10 min render is too slow for the suite).
+# At the scene's own 30 frames/s the whole clip fits to 13.0 mm
+# (bench/fit_tracks_hard.sh; its ~6 min render and tracking are too slow for the suite, so
+# .ci/run holds that 15 mm target in a stage of its own).
 # POISE_TEST_QUICK=1 (the sanitizer build): 12 frames, the pipeline and loose
 # bounds only.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.bash" fit_hard
