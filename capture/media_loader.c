@@ -111,6 +111,7 @@ static void load_media(void) {
         if (snprintf(media_error, sizeof media_error, "%s lacks %s", media_path, #name) < 0)       \
             media_error[0] = 0;                                                                    \
         dlclose(h); /* a module from another build: nothing of it is used */                       \
+        memset(&media, 0, sizeof media);                                                           \
         return;                                                                                    \
     }
     MEDIA_FUNCTIONS(MEDIA_RESOLVE)

@@ -3,10 +3,12 @@
 #include <jansson.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "poise/penalty.h"
 #include "poise/shape_solver.h"
+#include "poise/text_file.h"
 
 /* ---- defaults ---- */
 
@@ -565,8 +567,12 @@ int poise_shape_params_parse(const char *text, const char *name, poise_shape_par
 }
 
 int poise_shape_params_load(const char *path, poise_shape_params *p, poise_error *err) {
+    char *text;
+    size_t len;
+    if (poise_text_file_read(path, 0, &text, &len, err)) return -1;
     json_error_t je;
-    json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &je);
+    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
+    free(text);
     if (!root) {
         if (je.line < 1) return poise_error_set(err, "%s: %s", path, je.text);
         return poise_error_set(err, "%s:%d:%d: %s", path, je.line, je.column, je.text);

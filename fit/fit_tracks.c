@@ -301,7 +301,7 @@ int poise_fit_tracks(const poise_fit_detection *det, long ndet, int nframes,
      * MPJPE unchanged to the printed digit on those six takes, mono and the
      * bench, hard 65.25 -> 65.23 mm. The calibration passes keep 1e-7: the
      * poses they hand the calibration decide its basin. */
-    if (smoothing) T.track_tolerance = 1e-4;
+    if (smoothing && nframes - res->nflagged >= 3) T.track_tolerance = 1e-4; /* it smooths 3+ */
     if (tracks_track_pass(&T, poses, flagged, calibrating, &iters, err)) goto done;
     res->bridged_joint_frames = tracks_bridge_unseen_joints(&T, poses, flagged);
     if (res->bridged_joint_frames < 0) {

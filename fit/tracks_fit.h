@@ -3,7 +3,7 @@
  * passes and the bridging of unsolved frames (tracks_track.c), the clip
  * smoother (tracks_smooth.c) and the subject calibration
  * (tracks_calibrate.c). Internal to fit/; docs/fitting.md describes the
- * stages. Functions returning int give 0 or -1 with err filled. */
+ * stages. Those that take an err return 0, or -1 with err filled. */
 #ifndef POISE_FIT_TRACKS_FIT_H
 #define POISE_FIT_TRACKS_FIT_H
 

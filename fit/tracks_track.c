@@ -154,7 +154,7 @@ static double frame_rms(tracks_fit *T, poise_ceres_corner *buf, int f, const poi
 
 /* Joints whose subtree holds a tag detected in frame f: bit j set. A joint's
  * angles move only the segments below it, so the others are unobserved in f. */
-_Static_assert(POISE_JOINT_COUNT <= 32, "seen_joints: one bit per joint in an unsigned");
+_Static_assert(POISE_JOINT_COUNT <= 32, "tracks_seen_joints: one bit per joint in an unsigned");
 unsigned tracks_seen_joints(const tracks_fit *T, int f) {
     unsigned seen = 0;
     for (long k = T->first[f]; k < T->first[f] + T->count[f]; k++)

@@ -1,6 +1,8 @@
-/* Whole files read into memory: the one reader behind every loader of an
- * outside text file (JSON configs, layouts, scenes, maps, shape sets, edits,
- * boards), so each names the file and the system's reason in the same words. */
+/* Whole files read into memory: the one reader behind every loader that takes
+ * a whole outside file before parsing it (JSON configs, layouts, scenes, rig
+ * maps, shape sets, shape-solver parameters, edits, boards), so each names the
+ * file and the system's reason in the same words. The BVH and track readers
+ * stream their files and say the same with strerror. */
 #ifndef POISE_TEXT_FILE_H
 #define POISE_TEXT_FILE_H
 

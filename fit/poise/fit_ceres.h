@@ -140,7 +140,9 @@ int poise_ceres_marker_offset_step(const poise_body *body, const poise_ceres_mar
                                    const signed char *held, double damping, double prior, double lm,
                                    poise_vec3 *offsets, double *moved_m, poise_error *err);
 
-/* ---- tag corners seen by cameras (fit/corners_ceres.cc) ---- */
+/* ---- tag corners seen by cameras (fit/corners_ceres.cc: the per-frame and
+ * placement fits; fit/calibrate_ceres.cc: the two calibrations;
+ * fit/smooth_ceres.cc: the clip smoother) ---- */
 
 struct poise_camera;
 

@@ -3,20 +3,27 @@
 #
 #   tests/fuzz/smoke.sh [BUILD_DIR] [RUNS]
 #
-# Configures BUILD_DIR (default build-fuzz) with clang and -DPOISE_FUZZ=ON,
-# builds the 11 harnesses and their seed folders, then runs each harness for
-# RUNS inputs (default 200000, about 2 min in all on 2 cores) from its seeds with a fixed seed (-seed=1), so a
-# run is the same on every machine and a failure repeats. New inputs go to a
-# scratch corpus under BUILD_DIR, never into tests/fuzz/regressions (libFuzzer
-# writes into the first folder it is given). Exits non-zero when a harness
-# fails to build or reports a finding (the crash file is left in BUILD_DIR/
-# tests/fuzz/findings/ and its name printed). Long searches: docs/hardening.md.
+# Configures BUILD_DIR (default build-fuzz, a new directory or an earlier
+# one of this script's) with clang and -DPOISE_FUZZ=ON, builds every harness
+# and their seed folders, then runs each harness for RUNS inputs (default
+# 200000, about 2 min in all on 2 cores) from its seeds with a fixed seed
+# (-seed=1), so a run repeats on the same build and a failure with it. New
+# inputs go to a scratch corpus under BUILD_DIR, never into
+# tests/fuzz/regressions (libFuzzer writes into the first folder it is
+# given). Exits non-zero when a harness fails to build or reports a finding
+# (the crash file is left in BUILD_DIR/tests/fuzz/findings/ and its name
+# printed). Long searches: docs/hardening.md.
 set -uo pipefail
 src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=${1:-build-fuzz}
 runs=${2:-200000}
 case $runs in '' | *[!0-9]*) echo "smoke.sh: RUNS must be a count of inputs, got '$runs'" >&2; exit 2 ;; esac
-case "$build" in /*) ;; *) build="$src/$build" ;; esac
+case "$build" in /*) ;; *) build="$PWD/$build" ;; esac
+# Never reconfigure an ordinary build: its compiler is fixed in its cache.
+if [ -f "$build/CMakeCache.txt" ] && ! grep -q '^POISE_FUZZ:BOOL=ON' "$build/CMakeCache.txt"; then
+    echo "smoke.sh: $build is a build without POISE_FUZZ; give a new directory" >&2
+    exit 2
+fi
 data=${POISE_SHARED_DATA:-$src/../shared/data}
 json=(rig layout scene shape_set shape_params rigmap canonical_bvh edit)
 capture=(tracks board)
@@ -33,6 +40,14 @@ if ! cmake --build "$build" -j "${POISE_JOBS:-$(nproc)}" --target "${targets[@]}
 fi
 
 f="$build/tests/fuzz"
+# A harness added to tests/fuzz/CMakeLists.txt and not to the lists above
+# would go unfuzzed here: refuse.
+for t in $(cmake --build "$build" --target help | sed -n 's/^\.\.\. \(fuzz_[a-z_]*\)$/\1/p'); do
+    case " ${targets[*]} " in *" $t "*) ;; *)
+        echo "smoke.sh: $t is a target of tests/fuzz/CMakeLists.txt but not in this script's lists" >&2
+        exit 1 ;;
+    esac
+done
 rm -rf "$f/scratch" "$f/findings"
 mkdir -p "$f/findings"
 failed=()
@@ -60,4 +75,4 @@ if [ ${#failed[@]} -gt 0 ]; then
     echo "smoke.sh: ${failed[*]} failed (inputs in $f/findings/)"
     exit 1
 fi
-echo "smoke.sh: all 11 harnesses ran $runs inputs each without a finding"
+echo "smoke.sh: all $((${#json[@]} + ${#capture[@]} + 1)) harnesses ran $runs inputs each without a finding"

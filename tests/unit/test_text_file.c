@@ -2,14 +2,15 @@
  * a file's bytes come back exactly (a NUL inside included, and one after them),
  * across the reader's buffer growth; an empty file is an empty text; and each
  * failure names the file and the reason: a missing file, a directory, a file
- * over the caller's bound. The loaders built on it (layout, scene, board) give
- * the same words. */
+ * over the caller's bound. The loaders built on it (layout, scene, board,
+ * shape-solver parameters) give the same words. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
 #include "poise/board.h"
+#include "poise/shape_solver.h"
 #include "poise/text_file.h"
 #include "layout.h"
 #include "scene.h"
@@ -82,6 +83,11 @@ int main(void) {
     poise_scene scene;
     CHECK(poise_scene_load(tmp, &scene, &err) != 0 && strstr(err.message, "Is a directory"),
           "scene: %s", err.message);
+    poise_shape_params params;
+    memset(&params, 0, sizeof params);
+    CHECK(poise_shape_params_load(missing, &params, &err) != 0 &&
+              strstr(err.message, "cannot open: No such file"),
+          "shape parameters: %s", err.message);
     poise_layout layout;
     CHECK(poise_layout_load(missing, &layout, &err) != 0 &&
               strstr(err.message, "cannot open: No such file"),
