@@ -79,6 +79,11 @@ static int parse_meta(poise_tracks *t, char *line, const char *path, long ln, po
     char *s = skip_space(line + 1);
     if (!strncmp(s, "family:", 7)) {
         s = skip_space(s + 7);
+        /* Not cut short: a name cut to fit could end in spaces, which the
+         * writer would keep and the reader trim (found by fuzz_tracks). */
+        if (strlen(s) >= sizeof t->family)
+            return poise_error_set(err, "%s:%ld: '# family:' value longer than %zu characters",
+                                   path, ln, sizeof t->family - 1);
         snprintf(t->family, sizeof t->family, "%s", s);
     } else if (!strncmp(s, "frames:", 7)) {
         char *end;

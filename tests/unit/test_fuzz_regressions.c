@@ -91,7 +91,7 @@ static const harness harnesses[] = {
      replay_canonical_bvh, 3},
     {"edit", "tests/fuzz/regressions/edit", NULL, init_edit, replay_edit, 3},
     {"board", "tests/fuzz/regressions/board", NULL, NULL, replay_board, 2},
-    {"tracks", "tests/fuzz/regressions/tracks", NULL, NULL, replay_tracks, 4},
+    {"tracks", "tests/fuzz/regressions/tracks", NULL, NULL, replay_tracks, 5},
 };
 
 static int by_name(const void *a, const void *b) {

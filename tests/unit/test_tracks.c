@@ -108,6 +108,10 @@ static void errors(void) {
     expect_error("bad_id.csv", buf, "field 3 (tag_id)");
     snprintf(buf, sizeof buf, "# cameras: 1\n%s0,1,1,1,2,3,4,5,6,7,8,9\n", H);
     expect_error("bad_camcount.csv", buf, "camera index 1");
+    /* A family name too long for the field is refused, not cut (a cut could end
+     * in a space the reader trims: the round trip broke; fuzz_tracks found it). */
+    snprintf(buf, sizeof buf, "# family: tag36h11 with a name far too long \n%s", H);
+    expect_error("bad_family.csv", buf, ":1: '# family:' value longer than 31 characters");
     poise_tracks t;
     poise_error err;
     CHECK(poise_tracks_load(check_path(tmp, "no_such_tracks.csv"), &t, &err) != 0 &&
