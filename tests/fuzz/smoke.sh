@@ -7,9 +7,10 @@
 # one of this script's) with clang and -DPOISE_FUZZ=ON, builds every harness
 # and their seed folders, then runs each harness for RUNS inputs (default
 # 200000, about 2 min in all on 2 cores) from its seeds with a fixed seed
-# (-seed=1). Not every run reaches the same inputs even so (libFuzzer's table
-# of recent comparisons sees addresses, which move from run to run), so a
-# finding here is a real one to fix, and a clean run proves only this run. New
+# (-seed=1): the same binary repeats its run, but another checkout builds
+# another binary (its paths are compiled in, so its coverage counters move)
+# and walks elsewhere. A finding is a real one to fix; a clean run proves only
+# that walk. New
 # inputs go to a scratch corpus under BUILD_DIR, never into
 # tests/fuzz/regressions (libFuzzer writes into the first folder it is
 # given). Exits non-zero when a harness fails to build or reports a finding
