@@ -36,6 +36,30 @@ const int kBoneJoint[POISE_CERES_CALIBRATED_BONES] = {
     POISE_ANKLE_L, POISE_HIP_R,      POISE_KNEE_R,  POISE_ANKLE_R};
 constexpr int kNB = POISE_CERES_CALIBRATED_BONES;
 
+// The calibration frames' poses as Ceres parameters (each root rotation
+// relative to its frame's start rotation q0) and the calibrated bones'
+// lengths: read from the caller's poses and body, written back after a solve.
+struct PosesAndLengths {
+    std::vector<double> x; // k x POISE_DOF_COUNT
+    std::vector<poise_quat> q0;
+    double len[kNB] = {};
+    PosesAndLengths() = default;
+    PosesAndLengths(const poise_body *body, const poise_pose *poses, int k)
+        : x(static_cast<size_t>(k) * POISE_DOF_COUNT), q0(k) {
+        for (int f = 0; f < k; f++)
+            poise_ceres::pose_to_params(poses[f], frame(f), &q0[f]);
+        for (int i = 0; i < kNB; i++)
+            len[i] = poise_body_length(body, kBones[i]);
+    }
+    double *frame(int f) { return &x[static_cast<size_t>(f) * POISE_DOF_COUNT]; }
+    void store(poise_body *body, poise_pose *poses) const {
+        for (size_t f = 0; f < q0.size(); f++)
+            params_to_pose(&x[f * POISE_DOF_COUNT], q0[f], &poses[f]);
+        for (int i = 0; i < kNB; i++)
+            poise_body_set_length(body, kBones[i], len[i], nullptr);
+    }
+};
+
 bool is_ancestor_or_self(int a, int j) {
     for (; j >= 0; j = poise_joint_parent(j))
         if (j == a) return true;
@@ -164,13 +188,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     auto t0 = std::chrono::steady_clock::now();
     if (n < 1 || k < 1) return poise_error_set(err, "bone calibration: no corners");
     poise_ceres_options o = poise_ceres::options_or_default(opt);
-    std::vector<double> x(static_cast<size_t>(k) * POISE_DOF_COUNT);
-    std::vector<poise_quat> q0(k);
-    for (int f = 0; f < k; f++)
-        poise_ceres::pose_to_params(poses[f], &x[static_cast<size_t>(f) * POISE_DOF_COUNT], &q0[f]);
-    double len[kNB];
-    for (int i = 0; i < kNB; i++)
-        len[i] = poise_body_length(body, kBones[i]);
+    PosesAndLengths v(body, poses, k);
     ceres::Problem::Options po;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
@@ -178,17 +196,17 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     poise_body base = *body;
     std::vector<CalibrationFrame> frames(k);
     for (int f = 0; f < k; f++)
-        frames[f].base = &base, frames[f].q0 = q0[f];
+        frames[f].base = &base, frames[f].q0 = v.q0[f];
     for (int i = 0; i < n; i++) {
         int f = frame_of[i];
         if (f < 0 || f >= k) return poise_error_set(err, "bone calibration: bad frame index");
         problem.AddResidualBlock(
             new BoneCornerCost(&frames[f], &cameras[corners[i].camera], corners[i]),
-            huber_px > 0 ? &loss : nullptr, &x[static_cast<size_t>(f) * POISE_DOF_COUNT], len);
+            huber_px > 0 ? &loss : nullptr, v.frame(f), v.len);
     }
     const bool rest_prior = o.hold_neck_twist != 0;
     for (int f = 0; f < k; f++) {
-        double *xf = &x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+        double *xf = v.frame(f);
         if (!problem.HasParameterBlock(xf)) continue;
         poise_ceres::set_angle_bounds(&problem, xf);
         if (rest_prior) problem.AddResidualBlock(new RestPrior, nullptr, xf);
@@ -197,7 +215,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     // free (no tag rides on the neck segment, so thorax vs neck length is seen
     // only as a sum); 1000 px per metre, i.e. 1 cm costs a 10 px corner miss,
     // negligible wherever the data do see the length.
-    add_length_prior(&problem, len, 1000.0);
+    add_length_prior(&problem, v.len, 1000.0);
     ceres::Solver::Options so;
     poise_ceres::base_options(o, &so);
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -206,10 +224,7 @@ extern "C" int poise_ceres_calibrate_bones(poise_body *body, const poise_camera 
     ceres::Solve(so, &problem, &s);
     if (!s.IsSolutionUsable())
         return poise_error_set(err, "bone calibration: Ceres failed: %s", s.message.c_str());
-    for (int f = 0; f < k; f++)
-        params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);
-    for (int i = 0; i < kNB; i++)
-        poise_body_set_length(body, kBones[i], len[i], nullptr);
+    v.store(body, poses);
     poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
     return 0;
 }
@@ -380,13 +395,7 @@ extern "C" int poise_ceres_calibrate_subject(
     if (!(sigma_pos_m > 0) || !(sigma_rot_rad > 0))
         return poise_error_set(err, "subject calibration: prior sigmas must be positive");
     poise_ceres_options o = poise_ceres::options_or_default(opt);
-    std::vector<double> x(static_cast<size_t>(k) * POISE_DOF_COUNT);
-    std::vector<poise_quat> q0(k);
-    for (int f = 0; f < k; f++)
-        poise_ceres::pose_to_params(poses[f], &x[static_cast<size_t>(f) * POISE_DOF_COUNT], &q0[f]);
-    double len[kNB];
-    for (int i = 0; i < kNB; i++)
-        len[i] = poise_body_length(body, kBones[i]);
+    const PosesAndLengths start(body, poses, k);
     // Placements: rotation vector relative to the start rotation, translation.
     std::vector<double> tp(static_cast<size_t>(ntags) * 6);
     std::vector<poise_quat> qt(ntags);
@@ -404,8 +413,8 @@ extern "C" int poise_ceres_calibrate_subject(
     // One start: its own copy of the parameters, frame caches and problem, so
     // two starts can be solved at once on two threads.
     struct Start {
-        std::vector<double> x, tp;
-        double len[kNB];
+        PosesAndLengths v;
+        std::vector<double> tp;
         std::vector<CalibrationFrame> frames;
         std::unique_ptr<ceres::Problem> problem;
         std::vector<PlacementNominalPrior *> priors;
@@ -416,11 +425,10 @@ extern "C" int poise_ceres_calibrate_subject(
         }
     };
     auto build = [&](Start &S) {
-        S.x = x, S.tp = tp;
-        std::copy(len, len + kNB, S.len);
+        S.v = start, S.tp = tp;
         S.frames = std::vector<CalibrationFrame>(k);
         for (int f = 0; f < k; f++)
-            S.frames[f].base = &base, S.frames[f].q0 = q0[f];
+            S.frames[f].base = &base, S.frames[f].q0 = start.q0[f];
         ceres::Problem::Options po;
         po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
         S.problem.reset(new ceres::Problem(po));
@@ -434,8 +442,7 @@ extern "C" int poise_ceres_calibrate_subject(
                 run == 4 ? static_cast<ceres::CostFunction *>(
                                new SubjectTagCost<4>(frame, cam, &corners[i], qt[t]))
                          : new SubjectTagCost<1>(frame, cam, &corners[i], qt[t]);
-            problem.AddResidualBlock(cost, huber_px > 0 ? &loss : nullptr,
-                                     &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT], S.len,
+            problem.AddResidualBlock(cost, huber_px > 0 ? &loss : nullptr, S.v.frame(f), S.v.len,
                                      &S.tp[static_cast<size_t>(t) * 6]);
         }
         // The calibration frames' poses are not bounded by the joint limits
@@ -446,14 +453,14 @@ extern "C" int poise_ceres_calibrate_subject(
         // stopped at cost 5,595, 360 without bounds; MPJPE 6.5 -> 4.4 mm; no
         // change with all detections).
         for (int f = 0; f < k; f++) {
-            double *xf = &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+            double *xf = S.v.frame(f);
             if (!problem.HasParameterBlock(xf)) continue;
             if (o.hold_neck_twist) problem.AddResidualBlock(new RestPrior, nullptr, xf);
             if (neutral && neutral[f])
                 problem.AddResidualBlock(
                     new ceres::NumericDiffCostFunction<NeutralPose, ceres::CENTRAL,
                                                        kNeutralResiduals, POISE_DOF_COUNT>(
-                        new NeutralPose(&base, q0[f], kNeutralWeightPx)),
+                        new NeutralPose(&base, start.q0[f], kNeutralWeightPx)),
                     nullptr, xf);
         }
         for (int t = 0; t < ntags; t++) {
@@ -474,7 +481,7 @@ extern "C" int poise_ceres_calibrate_subject(
         // at the start body; studio4 MPJPE 9.9 -> 8.9 mm over the whole motion
         // (3 frames/s), 14.0 -> 13.7 mm on its first 24 frames; 33 px/m let one
         // frame diverge.
-        add_length_prior(&problem, S.len, 100.0);
+        add_length_prior(&problem, S.v.len, 100.0);
     };
     // Schur complement: the frames' poses (no residual joins two frames) are
     // eliminated frame by frame, leaving a dense system of the 16 lengths and
@@ -491,10 +498,10 @@ extern "C" int poise_ceres_calibrate_subject(
         so.num_threads = 1;
         auto *ordering = new ceres::ParameterBlockOrdering;
         for (int f = 0; f < k; f++) {
-            double *xf = &S.x[static_cast<size_t>(f) * POISE_DOF_COUNT];
+            double *xf = S.v.frame(f);
             if (S.problem->HasParameterBlock(xf)) ordering->AddElementToGroup(xf, 0);
         }
-        ordering->AddElementToGroup(S.len, 1);
+        ordering->AddElementToGroup(S.v.len, 1);
         for (int t = 0; t < ntags; t++) {
             double *q = &S.tp[static_cast<size_t>(t) * 6];
             if (S.problem->HasParameterBlock(q)) ordering->AddElementToGroup(q, 1);
@@ -544,19 +551,13 @@ extern "C" int poise_ceres_calibrate_subject(
         o.second_start && cont.s.IsSolutionUsable() && cont.s.final_cost < plain.s.final_cost
             ? cont
             : plain;
-    x = best.x, tp = best.tp;
-    std::copy(best.len, best.len + kNB, len);
-    const ceres::Solver::Summary &s = best.s;
-    for (int f = 0; f < k; f++)
-        params_to_pose(&x[static_cast<size_t>(f) * POISE_DOF_COUNT], q0[f], &poses[f]);
-    for (int i = 0; i < kNB; i++)
-        poise_body_set_length(body, kBones[i], len[i], nullptr);
+    best.v.store(body, poses);
     for (int t = 0; t < ntags; t++) {
-        const double *q = &tp[static_cast<size_t>(t) * 6];
+        const double *q = &best.tp[static_cast<size_t>(t) * 6];
         placements[t].rot =
             poise_quat_normalize(poise_quat_mul(poise_ceres::rotvec_quat(q), qt[t]));
         placements[t].pos = poise_vec3{q[3], q[4], q[5]};
     }
-    poise_ceres::fill_summary(s, poise_ceres::seconds_since(t0), summary);
+    poise_ceres::fill_summary(best.s, poise_ceres::seconds_since(t0), summary);
     return 0;
 }
