@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "poise/text_file.h"
 
 #define LLVMFuzzerTestOneInput replay_bvh
 #include "../fuzz/fuzz_bvh.c"
@@ -98,22 +99,16 @@ static int by_name(const void *a, const void *b) {
     return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
-/* Reads a whole file; NULL on failure. */
-static uint8_t *slurp(const char *path, size_t *size) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    size_t cap = 4096, n = 0;
-    uint8_t *buf = malloc(cap);
-    while (buf) {
-        n += fread(buf + n, 1, cap - n, f);
-        if (n < cap) break;
-        uint8_t *grown = realloc(buf, cap *= 2);
-        if (!grown) free(buf);
-        buf = grown;
-    }
-    fclose(f);
-    *size = n;
-    return buf;
+/* A file's bytes in a buffer of exactly their size, as libFuzzer hands an
+ * input over (so the sanitizers catch a harness reading past its end); NULL
+ * on failure. */
+static uint8_t *read_input(const char *path, size_t *size) {
+    char *text;
+    if (poise_text_file_read(path, 0, &text, size, NULL)) return NULL;
+    uint8_t *data = malloc(*size ? *size : 1);
+    if (data) memcpy(data, text, *size);
+    free(text);
+    return data;
 }
 
 /* Runs the harness on one file in a child; 0 when the child exited normally. */
@@ -124,7 +119,7 @@ static int replay(const harness *h, const char *path, int *status_out) {
     if (pid < 0) return -1;
     if (pid == 0) {
         size_t size = 0;
-        uint8_t *data = slurp(path, &size);
+        uint8_t *data = read_input(path, &size);
         if (!data) _exit(2);
         if (h->init) h->init(NULL, NULL);
         h->one(data, size);
